@@ -1,0 +1,21 @@
+# The two entry points of the README. Both set up everything they need first.
+export DVC_NO_ANALYTICS := 1
+export PATH := $(CURDIR)/.venv/bin:$(PATH)
+VENV := .venv/bin
+
+.PHONY: setup repro test test-fast bench
+
+setup:
+	bash scripts/setup.sh
+
+repro: setup  ## run the whole pipeline, default profile
+	$(VENV)/dvc repro
+
+test: setup   ## the whole test suite, slow end-to-end tests included (what CI runs)
+	$(VENV)/python -m pytest -q
+
+test-fast: setup  ## skip the slow end-to-end tests
+	$(VENV)/python -m pytest -q -m "not slow"
+
+bench: setup
+	$(VENV)/python benchmarks/data_stages.py

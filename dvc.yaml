@@ -1,0 +1,68 @@
+# The AssemMate pipeline. Each stage is a thin script in stages/ (logic in pipeline/);
+# knobs are in params.yaml. `dvc repro` reruns only what changed; `dvc metrics show`
+# prints the stage summaries in reports/.
+stages:
+  ingest:
+    cmd: python stages/ingest.py
+    deps:
+      - stages/ingest.py
+      - pipeline/graphs
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/documents
+    params:
+      - ingest
+    outs:
+      - data/graphs
+      - data/triples.parquet
+      - data/products.json
+    metrics:
+      - reports/ingest.json:
+          cache: false
+
+  split:
+    cmd: python stages/split.py
+    deps:
+      - stages/split.py
+      - pipeline/graphs
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/graphs
+    params:
+      - seed
+      - split
+    outs:
+      - data/subgraphs
+      - data/random_graphs
+      - data/splits.json
+    metrics:
+      - reports/split.json:
+          cache: false
+
+  qa:
+    cmd: python stages/qa.py
+    deps:
+      - stages/qa.py
+      - pipeline/qa
+      - pipeline/graphs
+      - pipeline/metrics.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/graphs
+      - data/subgraphs
+      - data/random_graphs
+      - data/splits.json
+    params:
+      - seed
+      - qa
+    outs:
+      - data/qa
+    metrics:
+      - reports/qa.json:
+          cache: false

@@ -1,0 +1,29 @@
+# Every knob of the pipeline, default profile (2 CPU cores, no network).
+# The paper-scale profile is profiles/paper.yaml: `dvc exp run $(assemmate profile paper)`.
+
+seed: 0                      # global seed: every random choice derives from it
+
+ingest:
+  documents_dir: data/documents   # one <PRODUCT>.md process sheet per product (docs/document-format.md)
+
+split:
+  # held-out products: their whole graphs are the test set; never cut into subgraphs
+  test_products: [CV06P, CVL12M, HTRV16M_B0A, PRV20F, RV20M, CR10B]
+  subgraphs: 148             # random contiguous step runs cut from the training graphs (paper: 12 -> 148)
+  min_steps: 2               # shortest subgraph, in steps
+  max_steps: 5               # longest subgraph, in steps (always shorter than its product)
+  random_graphs_per_level: 10    # random graphs at step level and again at operation level
+  random_min_steps: 4        # size range of a random graph, in steps
+  random_max_steps: 8
+
+qa:
+  train_pairs: 6000          # training QA pairs over training graphs + subgraphs (paper: 22,000)
+  holdout_fraction: 0.25     # share of each category's templates never used in training
+  test_questions_per_graph: null     # null: every fact of every held-out product once
+  random_questions_per_graph: 80     # per random graph (null: every fact)
+  paraphrase:                # optional LLM paraphrasing of training questions (off by default)
+    enabled: false
+    base_url: http://127.0.0.1:8000/v1   # any OpenAI-compatible chat endpoint
+    model: local-model
+    api_key_env: ASSEMMATE_PARAPHRASE_API_KEY   # name of the env var holding the key (never logged)
+    timeout_s: 20

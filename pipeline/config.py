@@ -1,0 +1,116 @@
+"""Typed access to ``params.yaml``: one dataclass per stage section, checked on load.
+
+A missing or unknown key, or a value of the wrong type, is a :class:`ConfigError` naming
+the key, never a KeyError deep inside a stage.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from pipeline.errors import ConfigError
+
+PARAMS_FILE = Path("params.yaml")
+
+
+@dataclass(frozen=True)
+class IngestParams:
+    documents_dir: str
+
+
+@dataclass(frozen=True)
+class SplitParams:
+    test_products: list[str]
+    subgraphs: int
+    min_steps: int
+    max_steps: int
+    random_graphs_per_level: int
+    random_min_steps: int
+    random_max_steps: int
+
+
+@dataclass(frozen=True)
+class ParaphraseParams:
+    enabled: bool
+    base_url: str
+    model: str
+    api_key_env: str
+    timeout_s: float
+
+
+@dataclass(frozen=True)
+class QAParams:
+    train_pairs: int
+    holdout_fraction: float
+    test_questions_per_graph: int | None
+    random_questions_per_graph: int | None
+    paraphrase: ParaphraseParams
+
+
+@dataclass(frozen=True)
+class Params:
+    seed: int
+    ingest: IngestParams
+    split: SplitParams
+    qa: QAParams
+    extra: dict[str, Any] = field(default_factory=dict)  # sections of later stages
+
+
+T = TypeVar("T")
+
+
+def _coerce(cls: type[T], data: Any, where: str) -> T:
+    if not isinstance(data, dict):
+        raise ConfigError(f"params: '{where}' must be a mapping")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls) if f.name != "extra"}
+    unknown = set(data) - names
+    if unknown and "extra" not in hints:
+        raise ConfigError(f"params: unknown key(s) {', '.join(sorted(unknown))} in '{where}'")
+    missing = names - set(data)
+    if missing:
+        raise ConfigError(f"params: missing key(s) {', '.join(sorted(missing))} in '{where}'")
+    values = {name: _value(hints[name], data[name], f"{where}.{name}") for name in names}
+    if "extra" in hints:
+        values["extra"] = {k: data[k] for k in unknown}
+    return cls(**values)
+
+
+def _value(hint: Any, value: Any, where: str) -> Any:
+    if dataclasses.is_dataclass(hint):
+        return _coerce(hint, value, where)
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(hint)
+        if value is None and type(None) in options:
+            return None
+        hint = next(o for o in options if o is not type(None))
+        origin = typing.get_origin(hint)
+    if origin is list:
+        (item,) = typing.get_args(hint)
+        if not isinstance(value, list):
+            raise ConfigError(f"params: '{where}' must be a list")
+        return [_value(item, v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if hint is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if hint in (int, float, str, bool) and (not isinstance(value, hint) or (hint is int and isinstance(value, bool))):
+        raise ConfigError(f"params: '{where}' must be {hint.__name__}, got {value!r}")
+    return value
+
+
+def load_params(path: str | Path = PARAMS_FILE) -> Params:
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: not found (run from the repository root)") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {e}") from None
+    return _coerce(Params, data, str(path))

@@ -1,0 +1,1 @@
+"""Knowledge graphs of assembly processes: schema, document parser, subgraphs, random graphs."""

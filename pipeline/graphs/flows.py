@@ -1,0 +1,107 @@
+"""Prefect flows of the graph stages: ``ingest`` (documents -> graphs) and ``split``.
+
+Flows return data; the stage scripts write it. Problems in user input are returned as
+values, not raised inside the flow, so Prefect never prints a traceback for them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline.errors import ConfigError, DocumentError, DocumentErrors
+from pipeline.graphs.document import AssemblyDocument, parse_document
+from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.graphs.random_graphs import LEVELS, random_graphs
+from pipeline.graphs.store import read_graphs
+from pipeline.graphs.subgraphs import sample_subgraphs
+from pipeline.orchestration import get_run_logger, results, stage_flow, stage_task
+
+
+@dataclass
+class ParseOutcome:
+    path: str
+    document: AssemblyDocument | None
+    graph: KnowledgeGraph | None
+    errors: list[DocumentError]
+
+
+@stage_task(task_run_name="parse-{path}")
+def parse_task(path: str) -> ParseOutcome:
+    try:
+        document = parse_document(path)
+    except DocumentErrors as e:
+        return ParseOutcome(path, None, None, e.errors)
+    return ParseOutcome(path, document, document.to_graph(), [])
+
+
+def document_paths(paths: list[str | Path]) -> list[str]:
+    """Expand directories to their ``*.md`` files; sorted, so runs are deterministic."""
+    out: list[str] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            out += sorted(str(x) for x in p.glob("*.md"))
+        else:
+            out.append(str(p))
+    return out
+
+
+@stage_flow("ingest")
+def ingest_flow(paths: list[str]) -> list[ParseOutcome]:
+    """Parse every document (one mapped task each); outcomes in input order."""
+    logger = get_run_logger()
+    outcomes = results(parse_task.map(paths))
+    ok = sum(o.document is not None for o in outcomes)
+    logger.info("parsed %d/%d documents", ok, len(outcomes))
+    return outcomes
+
+
+def raise_for_errors(outcomes: list[ParseOutcome]) -> None:
+    errors = [e for o in outcomes for e in o.errors]
+    if errors:
+        raise DocumentErrors(errors)
+    products: dict[str, str] = {}
+    for o in outcomes:
+        pid = o.document.product
+        if pid in products:
+            raise DocumentErrors([DocumentError(o.path, 0, f"product {pid} is also defined in {products[pid]}")])
+        products[pid] = o.path
+
+
+@dataclass
+class SplitResult:
+    train: list[KnowledgeGraph]
+    test: list[KnowledgeGraph]
+    subgraphs: list[KnowledgeGraph]
+    random: dict[str, list[KnowledgeGraph]]   # level -> graphs
+
+
+@stage_task()
+def random_graphs_task(sources: list[KnowledgeGraph], count: int, min_steps: int, max_steps: int,
+                       seed: int) -> dict[str, list[KnowledgeGraph]]:
+    """Both levels in one task: they share the set of taken ids, so ids are unique across levels."""
+    taken = {g.product for g in sources}
+    return {level: random_graphs(sources, level, count, min_steps, max_steps, seed, taken) for level in LEVELS}
+
+
+@stage_flow("split")
+def split_flow(graph_dir: str, test_products: list[str], subgraphs: int, min_steps: int,
+               max_steps: int, random_per_level: int, random_min_steps: int, random_max_steps: int,
+               seed: int) -> SplitResult:
+    """Train/test split by product, training subgraphs, random graphs at both levels.
+
+    Flows take paths and parameters, never graphs: Prefect records flow parameters.
+    """
+    logger = get_run_logger()
+    graphs = read_graphs(graph_dir)
+    unknown = sorted(set(test_products) - {g.product for g in graphs})
+    if unknown:
+        raise ConfigError(f"split.test_products names products without a document: {', '.join(unknown)}")
+    train = [g for g in graphs if g.product not in test_products]
+    test = [g for g in graphs if g.product in test_products]
+    random = random_graphs_task.submit(graphs, random_per_level, random_min_steps, random_max_steps, seed)
+    subs = sample_subgraphs(train, subgraphs, min_steps, max_steps, seed)
+    logger.info("%d training graphs -> %d subgraphs; %d test graphs", len(train), len(subs), len(test))
+    result = SplitResult(train, test, subs, results([random])[0])
+    logger.info("random graphs: %s", {k: len(v) for k, v in result.random.items()})
+    return result

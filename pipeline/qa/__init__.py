@@ -1,0 +1,1 @@
+"""Question/answer synthesis from knowledge graphs: facts, mentions, templates, datasets."""

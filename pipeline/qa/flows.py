@@ -1,0 +1,86 @@
+"""Prefect flow of the ``qa`` stage: one mapped task per graph, deterministic by seed."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline.config import QAParams
+from pipeline.errors import GraphError
+from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.graphs.store import read_graphs
+from pipeline.orchestration import get_run_logger, results, stage_flow, stage_task
+from pipeline.qa.paraphrase import paraphrase_records
+from pipeline.qa.synthesis import QARecord, exhaustive_graph_questions, sample_graph_questions
+from pipeline.qa.templates import split_templates
+
+
+@dataclass
+class QADatasets:
+    train: list[QARecord]
+    test: list[QARecord]
+    random: list[QARecord]
+    seen_templates: set[str]
+    held_out_templates: set[str]
+
+
+@stage_task(task_run_name="sample-{tag}-{graph_id}")
+def sample_task(graph: KnowledgeGraph, graph_id: str, n: int, allowed: set[str], seen: set[str], seed: int,
+                tag: str) -> list[QARecord]:
+    return sample_graph_questions(graph, n, allowed, seen, seed, tag)
+
+
+@stage_task(task_run_name="all-facts-{tag}-{graph_id}")
+def exhaustive_task(graph: KnowledgeGraph, graph_id: str, allowed: set[str], seen: set[str], seed: int,
+                    tag: str, cap: int | None) -> list[QARecord]:
+    return exhaustive_graph_questions(graph, allowed, seen, seed, tag, cap)
+
+
+def load_split_graphs(splits_path: str, graph_dirs: list[str]) -> dict[str, list[KnowledgeGraph]]:
+    """The graphs of every split of ``splits.json`` ({"train": [ids], ...}), by split name."""
+    path = Path(splits_path)
+    if not path.is_file():
+        raise GraphError(f"{path}: not found (run the split stage)")
+    splits = json.loads(path.read_text(encoding="utf-8"))
+    graphs = {g.graph_id: g for d in graph_dirs for g in read_graphs(d)}
+    missing = sorted({i for ids in splits.values() for i in ids} - graphs.keys())
+    if missing:
+        raise GraphError(f"{path} names graphs that no graph directory holds: {', '.join(missing[:5])}")
+    return {name: [graphs[i] for i in ids] for name, ids in splits.items()}
+
+
+@stage_flow("qa")
+def qa_flow(splits_path: str, graph_dirs: list[str], params: QAParams, seed: int) -> QADatasets:
+    """Training pairs from the training graphs and subgraphs (seen templates only); test
+    pairs for every fact of the test graphs; random-graph pairs per level (all templates)."""
+    logger = get_run_logger()
+    splits = load_split_graphs(splits_path, graph_dirs)
+    train_graphs = splits["train"] + splits["train_subgraphs"]
+    test_graphs = splits["test"]
+    random_graphs = {k.removeprefix("random_"): v for k, v in splits.items() if k.startswith("random_")}
+    seen, held = split_templates(params.holdout_fraction, seed)
+    every = seen | held
+    per_graph = math.ceil(params.train_pairs / max(1, len(train_graphs)))
+    train_futures = [sample_task.submit(g, g.graph_id, per_graph, seen, seen, seed, "train") for g in train_graphs]
+    test_futures = [exhaustive_task.submit(g, g.graph_id, every, seen, seed, "test", params.test_questions_per_graph)
+                    for g in test_graphs]
+    random_futures = [(level, exhaustive_task.submit(g, g.graph_id, every, seen, seed, f"random-{level}",
+                                                     params.random_questions_per_graph))
+                      for level, graphs in random_graphs.items() for g in graphs]
+    train = [r for rs in results(train_futures, "training graphs") for r in rs]
+    if len(train) > params.train_pairs:
+        keep = sorted(random.Random(f"{seed}/train-subsample").sample(range(len(train)), params.train_pairs))
+        train = [train[i] for i in keep]
+    if len(train) < params.train_pairs:
+        logger.warning("only %d distinct training questions exist (asked for %d)", len(train), params.train_pairs)
+    test = [r for rs in results(test_futures, "test graphs") for r in rs]
+    rand = []
+    for (level, _), records in zip(random_futures, results([f for _, f in random_futures], "random graphs")):
+        rand += [{**r, "level": level} for r in records]
+    if params.paraphrase.enabled:
+        train = paraphrase_records(train, params.paraphrase, logger)
+    logger.info("QA pairs: %d train, %d test, %d random", len(train), len(test), len(rand))
+    return QADatasets(train, test, rand, seen, held)

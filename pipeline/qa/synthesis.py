@@ -1,0 +1,105 @@
+"""QA datasets from graphs: seeded sampling of (fact, template, mention style).
+
+Record fields (``data/qa/*.json``; ``input``/``output`` are the published AssemMate format)::
+
+    input            the question
+    output           the answer: entity ids joined by ", " in order
+    graph_id         the graph the question is asked against
+    product          its product id
+    kind             "single" | "multi"
+    category         one of facts.CATEGORIES
+    anchor           the entity the question is about
+    answer_entities  the answer as a list
+    template_id      "<category>/<index>"
+    template_seen    whether the template is used in training
+    mention          "id" | "words": how the anchor is named
+    anchor_text      the anchor's mention as it stands in the question
+"""
+
+from __future__ import annotations
+
+import random
+from collections import Counter
+from typing import Any
+
+from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.qa import mentions
+from pipeline.qa.facts import Fact, graph_facts
+from pipeline.qa.templates import TEMPLATES, template_ids, template_text
+from pipeline.metrics import LIST_SEPARATOR
+
+QARecord = dict[str, Any]
+
+
+def render_question(graph: KnowledgeGraph, fact: Fact, template_id: str, style: str,
+                    rng: random.Random) -> tuple[str, str]:
+    """(question, anchor mention) for ``fact`` in ``template_id`` and mention ``style``."""
+    mention = mentions.render(fact.anchor, graph.entity_types[fact.anchor], style, rng)
+    text = template_text(template_id).format(x=mention, **dict(fact.slots))
+    return text[0].upper() + text[1:], mention
+
+
+def make_record(graph: KnowledgeGraph, fact: Fact, template_id: str, style: str, seen: set[str],
+                rng: random.Random) -> QARecord:
+    question, mention = render_question(graph, fact, template_id, style, rng)
+    return {
+        "input": question,
+        "output": LIST_SEPARATOR.join(fact.answer),
+        "graph_id": graph.graph_id,
+        "product": graph.product,
+        "kind": fact.kind,
+        "category": fact.category,
+        "anchor": fact.anchor,
+        "answer_entities": list(fact.answer),
+        "template_id": template_id,
+        "template_seen": template_id in seen,
+        "mention": style,
+        "anchor_text": mention,
+    }
+
+
+def sample_graph_questions(graph: KnowledgeGraph, n: int, allowed_templates: set[str], seen: set[str],
+                           seed: int, tag: str) -> list[QARecord]:
+    """Up to ``n`` distinct questions about ``graph``, balanced over categories.
+
+    Each draw picks a category uniformly among those the graph has facts for, then a fact,
+    a template among ``allowed_templates`` and a mention style. Deterministic in
+    (seed, tag, graph id).
+    """
+    rng = random.Random(f"{seed}/{tag}/{graph.graph_id}")
+    by_category: dict[str, list[Fact]] = {}
+    for fact in graph_facts(graph):
+        by_category.setdefault(fact.category, []).append(fact)
+    templates = {c: [t for t in template_ids(c) if t in allowed_templates] for c in TEMPLATES}
+    categories = [c for c in by_category if templates[c]]
+    records: dict[str, QARecord] = {}
+    attempts = 0
+    while len(records) < n and attempts < 20 * n and categories:
+        attempts += 1
+        category = rng.choice(categories)
+        fact = rng.choice(by_category[category])
+        record = make_record(graph, fact, rng.choice(templates[category]), rng.choice(mentions.STYLES), seen, rng)
+        records.setdefault(record["input"], record)
+    return list(records.values())
+
+
+def exhaustive_graph_questions(graph: KnowledgeGraph, allowed_templates: set[str], seen: set[str],
+                               seed: int, tag: str, cap: int | None = None) -> list[QARecord]:
+    """One question for every fact of ``graph`` (a seeded sample of ``cap`` if given).
+
+    Used for test sets: every fact is asked once, in a random template and style.
+    """
+    rng = random.Random(f"{seed}/{tag}/{graph.graph_id}")
+    facts = graph_facts(graph)
+    if cap is not None and len(facts) > cap:
+        facts = [facts[i] for i in sorted(rng.sample(range(len(facts)), cap))]
+    out = []
+    for fact in facts:
+        choices = [t for t in template_ids(fact.category) if t in allowed_templates]
+        out.append(make_record(graph, fact, rng.choice(choices), rng.choice(mentions.STYLES), seen, rng))
+    return out
+
+
+def category_counts(records: list[QARecord]) -> dict[str, int]:
+    counts = Counter(r["category"] for r in records)
+    return {c: counts[c] for c in sorted(counts)}

@@ -1,0 +1,213 @@
+"""Paraphrase templates, at least 8 per category.
+
+``{x}`` is the anchor's mention (an id or words, see :mod:`pipeline.qa.mentions`); other
+fields come from :attr:`Fact.slots`. Template ids are ``<category>/<index>``; a seeded share
+of each category's templates is held out of training (:func:`split_templates`) so that
+test phrasing is partly unseen.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+from pipeline.qa.facts import CATEGORIES
+
+TEMPLATES: dict[str, tuple[str, ...]] = {
+    "action": (
+        "What action is performed in {x}?",
+        "Which action does {x} carry out?",
+        "What is the action of {x}?",
+        "What does the worker do in {x}?",
+        "Name the action taken in {x}.",
+        "Which assembly action belongs to {x}?",
+        "In {x}, what action is applied?",
+        "What kind of action is {x}?",
+    ),
+    "acts_on": (
+        "What does {x} act on?",
+        "Which object is handled in {x}?",
+        "What object does {x} work on?",
+        "Which part or tool is moved in {x}?",
+        "On what does {x} act?",
+        "What is the object of {x}?",
+        "Name the item that {x} acts upon.",
+        "In {x}, which object is worked on?",
+    ),
+    "acts_to": (
+        "What does {x} act to?",
+        "Where is the object of {x} put?",
+        "What is the destination of {x}?",
+        "Into or onto what does {x} bring its object?",
+        "Which target receives the object in {x}?",
+        "Name the destination of the object handled in {x}.",
+        "In {x}, where does the object end up?",
+        "What does the object of {x} go to?",
+    ),
+    "tool": (
+        "What tool is used in {x}?",
+        "Which tool does {x} require?",
+        "Name the tool needed for {x}.",
+        "Which tool is used during {x}?",
+        "What tool should the worker pick up for {x}?",
+        "With which tool is {x} done?",
+        "For {x}, which tool is needed?",
+        "What is the tool of {x}?",
+    ),
+    "part_used": (
+        "Which auxiliary part is used in {x}?",
+        "What part does {x} use?",
+        "Name the auxiliary part needed for {x}.",
+        "What extra material or part goes into {x}?",
+        "Which part is used up or used in {x}?",
+        "In {x}, which auxiliary part is needed?",
+        "What does {x} use besides its object?",
+        "Which consumable or helper part belongs to {x}?",
+    ),
+    "where": (
+        "Where is {x} performed?",
+        "At which workspace does {x} take place?",
+        "Where does {x} happen?",
+        "Which station is {x} done at?",
+        "Name the workspace of {x}.",
+        "In which place is {x} carried out?",
+        "Where should {x} be done?",
+        "What is the location of {x}?",
+    ),
+    "type": (
+        "What type is {x}?",
+        "What is the type of {x}?",
+        "Which type does {x} have?",
+        "How is {x} classified?",
+        "Is {x} graspable, non-graspable or consumable?",
+        "Name the object type of {x}.",
+        "What kind of object is {x}?",
+        "Which object class does {x} belong to?",
+    ),
+    "detail": (
+        "What is the detail of {x}?",
+        "What instruction is given for {x}?",
+        "Describe {x}.",
+        "What does the work instruction say for {x}?",
+        "Give the detailed instruction of {x}.",
+        "What are the details of {x}?",
+        "Which note belongs to {x}?",
+        "How should {x} be done according to the sheet?",
+    ),
+    "next_step": (
+        "What is the next step after {x}?",
+        "Which step follows {x}?",
+        "What comes after {x}?",
+        "Which step is done right after {x}?",
+        "Name the step that follows {x}.",
+        "After {x}, which step is next?",
+        "What step succeeds {x}?",
+        "Once {x} is finished, what is the next step?",
+    ),
+    "next_operation": (
+        "What is the next operation after {x}?",
+        "Which operation follows {x}?",
+        "What operation comes after {x}?",
+        "Which operation is done right after {x}?",
+        "Name the operation that follows {x}.",
+        "After {x}, which operation is next?",
+        "What operation succeeds {x}?",
+        "Once {x} is done, what is the next operation?",
+    ),
+    "operations_of_step": (
+        "Which operations are included in {x}?",
+        "What operations does {x} consist of?",
+        "List the operations of {x}.",
+        "Name all operations in {x}, in order.",
+        "What are the operations of {x}?",
+        "Which operations make up {x}?",
+        "Give the operations carried out in {x}.",
+        "In order, which operations belong to {x}?",
+    ),
+    "steps_of_product": (
+        "What are the steps of {x}?",
+        "Which steps does the assembly of {x} have?",
+        "List the assembly steps of {x}.",
+        "Name all steps of {x} in order.",
+        "Which steps make up the assembly of {x}?",
+        "Give the steps needed to assemble {x}.",
+        "In order, what steps does {x} go through?",
+        "What is the sequence of steps for {x}?",
+    ),
+    "step_objects": (
+        "List the parts and tools of {x} in order.",
+        "Which parts and tools are used in {x}, in order?",
+        "What parts and tools does {x} need, in the order they are used?",
+        "Name the parts and tools of {x} in their order of use.",
+        "In order, which objects are used in {x}?",
+        "Give the ordered parts and tools for {x}.",
+        "What objects are picked up in {x}, in order?",
+        "Which parts and tools appear in {x}, from first to last?",
+    ),
+    "product_parts": (
+        "List the parts of {x} in assembly order.",
+        "Which parts does {x} consist of, in assembly order?",
+        "In the order they are assembled, what parts does {x} use?",
+        "Name all parts of {x} in the order of assembly.",
+        "Give the parts used to build {x}, in order.",
+        "What parts are needed for {x}, in assembly order?",
+        "From first to last, which parts go into {x}?",
+        "In assembly order, what are the parts of {x}?",
+    ),
+    "product_tools": (
+        "List the tools used across the steps of {x} in order.",
+        "Which tools are needed to assemble {x}, in order of use?",
+        "In order, what tools does the assembly of {x} use?",
+        "Name the tools of {x} in the order they are first used.",
+        "Give the tools required for {x}, in order.",
+        "What tools are used to build {x}, from first to last?",
+        "In the order of use, which tools does {x} need?",
+        "Which tools appear in the assembly of {x}, in order?",
+    ),
+    "tool_after_operation": (
+        "Which tool is used in the operation after {x}?",
+        "What tool does the operation following {x} need?",
+        "Name the tool of the operation that comes after {x}.",
+        "After {x}, which tool is used in the next operation?",
+        "What tool is required right after {x}?",
+        "Which tool will the worker need in the operation that follows {x}?",
+        "In the operation after {x}, what tool is used?",
+        "What is the tool of the next operation after {x}?",
+    ),
+    "destination_in_step": (
+        "Where does the part {verb} in {x} go?",
+        "In {x}, where is the part that is {verb} brought to?",
+        "What does the part {verb} in {x} go into or onto?",
+        "Name the destination of the part {verb} in {x}.",
+        "Where is the part {verb} during {x} put?",
+        "During {x}, the part {verb} goes where?",
+        "What receives the part {verb} in {x}?",
+        "Which target does the part {verb} in {x} end up on or in?",
+    ),
+}
+
+assert set(TEMPLATES) == set(CATEGORIES), "every category needs templates"
+assert all(len(t) >= 8 for t in TEMPLATES.values()), "at least 8 templates a category"
+
+
+def template_ids(category: str) -> list[str]:
+    return [f"{category}/{i}" for i in range(len(TEMPLATES[category]))]
+
+
+def template_text(template_id: str) -> str:
+    category, index = template_id.rsplit("/", 1)
+    return TEMPLATES[category][int(index)]
+
+
+def split_templates(holdout_fraction: float, seed: int) -> tuple[set[str], set[str]]:
+    """(seen, held_out) template ids; ceil(fraction x n) of each category's n are held out."""
+    seen: set[str] = set()
+    held: set[str] = set()
+    rng = random.Random(f"{seed}/templates")
+    for category in CATEGORIES:
+        ids = template_ids(category)
+        k = math.ceil(holdout_fraction * len(ids)) if holdout_fraction > 0 else 0
+        out = set(rng.sample(ids, min(k, len(ids) - 1)))
+        held |= out
+        seen |= set(ids) - out
+    return seen, held

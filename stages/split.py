@@ -1,0 +1,35 @@
+"""DVC stage `split`: data/graphs/ -> data/subgraphs/, data/random_graphs/, data/splits.json."""
+
+from pipeline.config import load_params
+from pipeline.graphs.flows import split_flow
+from pipeline.graphs.store import write_graphs
+from pipeline.io import atomic_write_json
+from pipeline.orchestration import run_stage
+
+
+def main() -> None:
+    params = load_params()
+    p = params.split
+    result = split_flow("data/graphs", p.test_products, p.subgraphs, p.min_steps, p.max_steps,
+                        p.random_graphs_per_level, p.random_min_steps, p.random_max_steps, params.seed)
+    random_all = [g for graphs in result.random.values() for g in graphs]
+    splits = {
+        "train": [g.graph_id for g in result.train],
+        "train_subgraphs": [g.graph_id for g in result.subgraphs],
+        "test": [g.graph_id for g in result.test],
+        **{f"random_{level}": [g.graph_id for g in graphs] for level, graphs in result.random.items()},
+    }
+    write_graphs(result.subgraphs, "data/subgraphs")
+    write_graphs(random_all, "data/random_graphs")
+    atomic_write_json("data/splits.json", splits)
+    atomic_write_json("reports/split.json", {
+        "train_graphs": len(result.train),
+        "train_subgraphs": len(result.subgraphs),
+        "test_graphs": len(result.test),
+        **{f"random_{level}_graphs": len(graphs) for level, graphs in result.random.items()},
+        "subgraph_steps_mean": round(sum(len(g.steps()) for g in result.subgraphs) / max(1, len(result.subgraphs)), 3),
+    })
+
+
+if __name__ == "__main__":
+    run_stage(main)

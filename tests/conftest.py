@@ -1,0 +1,66 @@
+"""Shared fixtures: a small, complete process sheet and the repository's real corpus."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from pipeline.graphs.document import parse_bytes, parse_document
+
+REPO = Path(__file__).resolve().parents[1]
+
+TINY_DOC = """\
+# TX01S — Test valve
+
+Product: TX01S
+Family: test valve
+
+## Parts
+
+| Part | Qty | Type |
+|---|---|---|
+| Valve Body | 1 | graspable |
+| Spring Seat | 1 | graspable |
+| Grease | 1 | consumable |
+
+## Tools
+
+| Tool | Type |
+|---|---|
+| Hex Key Wrench | graspable |
+
+## Workspaces
+
+| Workspace |
+|---|
+| Workbench |
+
+## Step 1 — Prepare the body
+
+| Op | Action | Object | To | Tool | Aux. part | At | Instruction |
+|---|---|---|---|---|---|---|---|
+| 1.1 | place | Valve Body | Workbench | — | — | Workbench | Ports up. |
+| 1.2 | apply | Grease | Spring Seat | — | — | Workbench | Thin film (see step 2). |
+
+## Step 2 — Fit the seat
+
+| Op | Action | Object | To | Tool | Aux. part | At | Instruction |
+|---|---|---|---|---|---|---|---|
+| 2.1 | insert | Spring Seat | Valve Body | Hex Key Wrench | Grease | Workbench | Chamfer down. |
+"""
+
+
+@pytest.fixture
+def tiny_doc_text() -> str:
+    return TINY_DOC
+
+
+@pytest.fixture
+def tiny_graph():
+    return parse_bytes(TINY_DOC.encode(), "TX01S.md").to_graph()
+
+
+@pytest.fixture(scope="session")
+def corpus_graphs():
+    return [parse_document(p).to_graph() for p in sorted((REPO / "data" / "documents").glob("*.md"))]
