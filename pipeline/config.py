@@ -114,3 +114,21 @@ def load_params(path: str | Path = PARAMS_FILE) -> Params:
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: not valid YAML: {e}") from None
     return _coerce(Params, data, str(path))
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """A copy of raw params ``data`` with dotted ``{"qa.train_pairs": 22000}`` overrides set."""
+    import copy
+
+    out = copy.deepcopy(data)
+    for dotted, value in overrides.items():
+        node = out
+        *parents, leaf = dotted.split(".")
+        for key in parents:
+            if not isinstance(node.get(key), dict):
+                raise ConfigError(f"override {dotted!r}: no section {key!r} in params")
+            node = node[key]
+        if leaf not in node:
+            raise ConfigError(f"override {dotted!r}: no key {leaf!r} in params")
+        node[leaf] = value
+    return out

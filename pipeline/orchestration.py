@@ -13,7 +13,6 @@ import functools
 import os
 import sys
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +22,7 @@ PREFECT_DEFAULTS = {
     "PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS": "120",
     "PREFECT_SERVER_LOGGING_LEVEL": "CRITICAL",   # the temporary server's shutdown noise
     "PREFECT_LOGGING_LEVEL": "WARNING",
-    "PREFECT_LOGGING_LOGGERS_PREFECT_FLOW_RUNS_LEVEL": "INFO",
+    "PREFECT_LOGGING_SETTINGS_PATH": str(Path(__file__).with_name("prefect_logging.yml")),
     "PREFECT_UI_ENABLED": "false",
     "DO_NOT_TRACK": "1",
 }
@@ -34,40 +33,49 @@ from prefect import flow, task  # noqa: E402  (environment first)
 from prefect.cache_policies import NO_CACHE  # noqa: E402
 from prefect.futures import as_completed  # noqa: E402
 from prefect.logging import get_run_logger  # noqa: E402
+from prefect.utilities.annotations import quote  # noqa: E402
 
 from pipeline.errors import AssemMateError  # noqa: E402
 
-__all__ = ["stage_flow", "stage_task", "results", "get_run_logger", "run_stage"]
+__all__ = ["stage_flow", "stage_task", "results", "quote", "get_run_logger", "run_stage"]
 
 
-@dataclass
-class _UserError:
-    """A project error carried out of a task or flow as a value (Prefect logs raised
-    exceptions with a traceback; a user's bad input deserves one clear line instead)."""
+class _Outcome:
+    """What a task or flow returns to Prefect: the value, or a project error as a value.
 
-    error: AssemMateError
+    Prefect logs a raised exception with a traceback, and a user's bad input deserves one
+    clear line instead. Being neither a collection nor a dataclass, an outcome is also not
+    walked by Prefect's future resolution, which costs seconds on large results.
+    """
+
+    __slots__ = ("value", "error")
+
+    def __init__(self, value: Any = None, error: AssemMateError | None = None):
+        self.value = value
+        self.error = error
 
 
-def _unwrap(value: Any) -> Any:
-    if isinstance(value, _UserError):
-        raise value.error
-    return value
+def _unwrap(outcome: _Outcome) -> Any:
+    if outcome.error is not None:
+        raise outcome.error
+    return outcome.value
 
 
 def _catching(fn: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(fn)
-    def inner(*args: Any, **kwargs: Any) -> Any:
+    def inner(*args: Any, **kwargs: Any) -> _Outcome:
         try:
-            return fn(*args, **kwargs)
+            return _Outcome(fn(*args, **kwargs))
         except AssemMateError as e:
-            return _UserError(e)
+            return _Outcome(error=e)
     return inner
 
 
 def stage_task(**task_kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
     """``@task`` without result caching whose project errors travel as values.
 
-    Collect its futures with :func:`results`, which re-raises the first such error.
+    Collect its futures with :func:`results`, which re-raises the first such error. Pass
+    large inputs (graph lists) wrapped in :func:`quote` so Prefect does not walk them.
     """
     def decorate(fn: Callable[..., Any]) -> Any:
         return task(_catching(fn), cache_policy=NO_CACHE, **task_kwargs)

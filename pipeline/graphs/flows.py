@@ -15,7 +15,7 @@ from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.random_graphs import LEVELS, random_graphs
 from pipeline.graphs.store import read_graphs
 from pipeline.graphs.subgraphs import sample_subgraphs
-from pipeline.orchestration import get_run_logger, results, stage_flow, stage_task
+from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
 
 
 @dataclass
@@ -99,7 +99,7 @@ def split_flow(graph_dir: str, test_products: list[str], subgraphs: int, min_ste
         raise ConfigError(f"split.test_products names products without a document: {', '.join(unknown)}")
     train = [g for g in graphs if g.product not in test_products]
     test = [g for g in graphs if g.product in test_products]
-    random = random_graphs_task.submit(graphs, random_per_level, random_min_steps, random_max_steps, seed)
+    random = random_graphs_task.submit(quote(graphs), random_per_level, random_min_steps, random_max_steps, seed)
     subs = sample_subgraphs(train, subgraphs, min_steps, max_steps, seed)
     logger.info("%d training graphs -> %d subgraphs; %d test graphs", len(train), len(subs), len(test))
     result = SplitResult(train, test, subs, results([random])[0])

@@ -12,7 +12,7 @@ from pipeline.config import QAParams
 from pipeline.errors import GraphError
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.store import read_graphs
-from pipeline.orchestration import get_run_logger, results, stage_flow, stage_task
+from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
 from pipeline.qa.paraphrase import paraphrase_records
 from pipeline.qa.synthesis import QARecord, exhaustive_graph_questions, sample_graph_questions
 from pipeline.qa.templates import split_templates
@@ -27,16 +27,26 @@ class QADatasets:
     held_out_templates: set[str]
 
 
-@stage_task(task_run_name="sample-{tag}-{graph_id}")
-def sample_task(graph: KnowledgeGraph, graph_id: str, n: int, allowed: set[str], seen: set[str], seed: int,
-                tag: str) -> list[QARecord]:
-    return sample_graph_questions(graph, n, allowed, seen, seed, tag)
+@stage_task(task_run_name="sample-{tag}-{product}")
+def sample_task(graphs: list[KnowledgeGraph], product: str, n_per_graph: int, allowed: set[str], seen: set[str],
+                seed: int, tag: str) -> list[QARecord]:
+    """Sampled questions for one product's graphs (its whole graph and its subgraphs)."""
+    return [r for g in graphs for r in sample_graph_questions(g, n_per_graph, allowed, seen, seed, tag)]
 
 
-@stage_task(task_run_name="all-facts-{tag}-{graph_id}")
-def exhaustive_task(graph: KnowledgeGraph, graph_id: str, allowed: set[str], seen: set[str], seed: int,
+@stage_task(task_run_name="all-facts-{tag}-{product}")
+def exhaustive_task(graphs: list[KnowledgeGraph], product: str, allowed: set[str], seen: set[str], seed: int,
                     tag: str, cap: int | None) -> list[QARecord]:
-    return exhaustive_graph_questions(graph, allowed, seen, seed, tag, cap)
+    """One question per fact (or ``cap`` of them) for each of ``graphs``."""
+    return [r for g in graphs for r in exhaustive_graph_questions(g, allowed, seen, seed, tag, cap)]
+
+
+def by_product(graphs: list[KnowledgeGraph]) -> dict[str, list[KnowledgeGraph]]:
+    """Graphs grouped by product, in first-appearance order (one mapped task a product)."""
+    groups: dict[str, list[KnowledgeGraph]] = {}
+    for g in graphs:
+        groups.setdefault(g.product, []).append(g)
+    return groups
 
 
 def load_split_graphs(splits_path: str, graph_dirs: list[str]) -> dict[str, list[KnowledgeGraph]]:
@@ -64,21 +74,24 @@ def qa_flow(splits_path: str, graph_dirs: list[str], params: QAParams, seed: int
     seen, held = split_templates(params.holdout_fraction, seed)
     every = seen | held
     per_graph = math.ceil(params.train_pairs / max(1, len(train_graphs)))
-    train_futures = [sample_task.submit(g, g.graph_id, per_graph, seen, seen, seed, "train") for g in train_graphs]
-    test_futures = [exhaustive_task.submit(g, g.graph_id, every, seen, seed, "test", params.test_questions_per_graph)
-                    for g in test_graphs]
-    random_futures = [(level, exhaustive_task.submit(g, g.graph_id, every, seen, seed, f"random-{level}",
+    # Prefect's per-task bookkeeping costs tens of milliseconds, so work is mapped per
+    # product (12 + 6 + one task a random level), not per graph.
+    train_futures = [sample_task.submit(quote(gs), p, per_graph, seen, seen, seed, "train")
+                     for p, gs in by_product(train_graphs).items()]
+    test_futures = [exhaustive_task.submit(quote(gs), p, every, seen, seed, "test", params.test_questions_per_graph)
+                    for p, gs in by_product(test_graphs).items()]
+    random_futures = [(level, exhaustive_task.submit(quote(graphs), level, every, seen, seed, f"random-{level}",
                                                      params.random_questions_per_graph))
-                      for level, graphs in random_graphs.items() for g in graphs]
-    train = [r for rs in results(train_futures, "training graphs") for r in rs]
+                      for level, graphs in random_graphs.items()]
+    train = [r for rs in results(train_futures, "training products") for r in rs]
     if len(train) > params.train_pairs:
         keep = sorted(random.Random(f"{seed}/train-subsample").sample(range(len(train)), params.train_pairs))
         train = [train[i] for i in keep]
     if len(train) < params.train_pairs:
         logger.warning("only %d distinct training questions exist (asked for %d)", len(train), params.train_pairs)
-    test = [r for rs in results(test_futures, "test graphs") for r in rs]
+    test = [r for rs in results(test_futures, "test products") for r in rs]
     rand = []
-    for (level, _), records in zip(random_futures, results([f for _, f in random_futures], "random graphs")):
+    for (level, _), records in zip(random_futures, results([f for _, f in random_futures], "random levels")):
         rand += [{**r, "level": level} for r in records]
     if params.paraphrase.enabled:
         train = paraphrase_records(train, params.paraphrase, logger)

@@ -1,0 +1,69 @@
+"""The `assemmate` command: validate, profile, help texts."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from pipeline.cli import build_parser, main
+from tests.conftest import REPO
+
+
+def test_validate_good_corpus(capsys):
+    assert main(["validate", str(REPO / "data" / "documents")]) == 0
+    out = capsys.readouterr().out
+    assert out.count(": ok (") == 18
+
+
+def test_validate_bad_document_exits_nonzero_with_location(tmp_path, tiny_doc_text, capsys):
+    bad = tmp_path / "TX01S.md"
+    bad.write_text(tiny_doc_text.replace("| 2.1 | insert |", "| 2.1 | smash |"), encoding="utf-8")
+    good = tmp_path / "CV01S.md"
+    good.write_text((REPO / "data" / "documents" / "CV01S.md").read_text(encoding="utf-8"), encoding="utf-8")
+    assert main(["validate", str(tmp_path)]) == 1
+    captured = capsys.readouterr()
+    line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if "| 2.1 |" in l)
+    assert f"{bad}:{line}: operation 2.1: unknown action 'smash'" in captured.err
+    assert "1 of 2 documents have errors" in captured.err
+    assert "Traceback" not in captured.err
+
+
+def test_validate_empty_and_missing(tmp_path, capsys):
+    (tmp_path / "EMPTY.md").write_bytes(b"")
+    assert main(["validate", str(tmp_path / "EMPTY.md"), str(tmp_path / "MISSING.md")]) == 1
+    err = capsys.readouterr().err
+    assert "EMPTY.md: file is empty" in err and "MISSING.md: cannot read file" in err
+
+
+def test_profile_prints_dvc_flags(capsys, monkeypatch):
+    monkeypatch.chdir(REPO)
+    assert main(["profile", "paper"]) == 0
+    out = capsys.readouterr().out.split()
+    assert out[0] == "-S" and "qa.train_pairs=22000" in out
+    assert main(["profile", "nope"]) == 1
+    assert "no profile 'nope'" in capsys.readouterr().err
+
+
+def test_every_subcommand_has_help():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert set(sub.choices) >= {"validate", "profile"}
+    for name, p in sub.choices.items():
+        assert p.description, name
+        assert sub._choices_actions, name
+    for choice in sub._choices_actions:
+        assert choice.help
+
+
+def test_console_script_runs():
+    proc = subprocess.run([sys.executable, "-m", "pipeline.cli", "--help"], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 0 and "validate" in proc.stdout
+
+
+@pytest.mark.parametrize("argv", [[], ["bogus"]])
+def test_bad_usage_exits_2(argv):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2

@@ -1,0 +1,36 @@
+"""params.yaml loading: typed, with clear errors."""
+
+import pytest
+import yaml
+
+from pipeline.config import apply_overrides, load_params
+from pipeline.errors import ConfigError
+from tests.conftest import REPO
+
+
+def test_repo_params_load():
+    params = load_params(REPO / "params.yaml")
+    assert len(params.split.test_products) == 6
+    assert params.qa.train_pairs >= 5000
+
+
+@pytest.mark.parametrize("mutate,message", [
+    (lambda d: d["qa"].pop("train_pairs"), "missing key(s) train_pairs"),
+    (lambda d: d["qa"].update(bogus=1), "unknown key(s) bogus"),
+    (lambda d: d["split"].update(subgraphs="many"), "split.subgraphs' must be int"),
+])
+def test_bad_params_name_the_key(tmp_path, mutate, message):
+    data = yaml.safe_load((REPO / "params.yaml").read_text())
+    mutate(data)
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        load_params(path)
+
+
+def test_overrides():
+    data = {"qa": {"train_pairs": 1}}
+    assert apply_overrides(data, {"qa.train_pairs": 5}) == {"qa": {"train_pairs": 5}}
+    assert data == {"qa": {"train_pairs": 1}}
+    with pytest.raises(ConfigError):
+        apply_overrides(data, {"qa.nope": 5})

@@ -1,0 +1,88 @@
+"""End to end (slow): `dvc repro` of the data stages in a fresh clone of this repository.
+
+Checks that the stages run from a clean checkout, reproduce the committed dvc.lock byte for
+byte (same seed -> same graphs and QA files), that a second `dvc repro` does nothing, and
+that a bad document fails the pipeline with a located message and no partial output
+(`dvc checkout` then restores the last good outputs).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.conftest import REPO
+
+pytestmark = pytest.mark.slow
+DATA_STAGES = ("ingest", "split", "qa")
+
+
+def run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
+    bindir = str(Path(sys.executable).parent)
+    env = {**os.environ, "PATH": bindir + os.pathsep + os.environ["PATH"], "DVC_NO_ANALYTICS": "1",
+           "PREFECT_HOME": str(cwd / ".prefect")}
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+@pytest.fixture(scope="module")
+def clone(tmp_path_factory) -> Path:
+    """A fresh `git clone` of the working tree's committed and staged files."""
+    dest = tmp_path_factory.mktemp("clone") / "repo"
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.split(b"\0")
+    for name in filter(None, files):
+        src = REPO / name.decode()
+        if src.is_file():
+            (dest / name.decode()).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name.decode())
+    run(["git", "init", "-q"], dest)
+    run(["git", "add", "-A"], dest)
+    run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "clone"], dest)
+    return dest
+
+
+def lock_entries(path: Path) -> dict:
+    stages = yaml.safe_load(path.read_text())["stages"]
+    return {s: stages[s] for s in DATA_STAGES if s in stages}
+
+
+def test_repro_from_clean_clone_reproduces_lock_and_is_idempotent(clone):
+    committed = lock_entries(clone / "dvc.lock")
+    run(["dvc", "repro", "qa"], clone)
+    assert (clone / "data" / "graphs" / "CV01S.json").is_file()
+    assert (clone / "data" / "qa" / "train.json").is_file()
+    # same code + params + inputs -> byte-identical outputs (the lock holds their md5s)
+    assert lock_entries(clone / "dvc.lock") == committed
+    again = run(["dvc", "repro", "qa"], clone)
+    assert "Running stage" not in again.stdout
+    metrics = run(["dvc", "metrics", "show", "--json"], clone).stdout
+    assert "pairs" in metrics and "graspable_per_family" in metrics
+
+
+def test_bad_document_fails_without_partial_output(clone):
+    before = (clone / "data" / "graphs" / "CV01S.json").read_bytes()
+    bad = clone / "data" / "documents" / "ZZ01S.md"
+    text = (clone / "data" / "documents" / "CV01S.md").read_text(encoding="utf-8")
+    bad.write_text(text.replace("Product: CV01S", "Product: ZZ01S").replace("| 1.2 | place |", "| 1.2 | smash |"),
+                   encoding="utf-8")
+    try:
+        proc = run(["dvc", "repro", "ingest"], clone, check=False)
+        assert proc.returncode != 0
+        output = proc.stdout + proc.stderr
+        assert "ZZ01S.md:" in output and "unknown action 'smash'" in output
+        assert "Traceback" not in output
+        # DVC removes a stage's outputs before running it; the failed stage adds nothing
+        assert not (clone / "data" / "graphs").exists()
+        assert not list((clone / "data").glob(".*.tmp"))  # no temporary leftovers
+    finally:
+        bad.unlink()
+    run(["dvc", "checkout", "ingest"], clone)  # the last good outputs come back from the cache
+    assert (clone / "data" / "graphs" / "CV01S.json").read_bytes() == before
