@@ -66,3 +66,51 @@ stages:
     metrics:
       - reports/qa.json:
           cache: false
+
+  text_encoder:
+    cmd: python stages/text_encoder.py
+    deps:
+      - stages/text_encoder.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/vocabulary.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/flows.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - data/graphs
+      - data/subgraphs
+      - data/random_graphs
+    params:
+      - seed
+      - text_encoder
+    outs:
+      - data/embeddings/semantic
+    metrics:
+      - reports/text_encoder.json:
+          cache: false
+
+  graph_encoder:
+    cmd: python stages/graph_encoder.py
+    deps:
+      - stages/graph_encoder.py
+      - pipeline/encoders
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - data/graphs
+      - data/subgraphs
+      - data/random_graphs
+      - data/splits.json
+      - data/embeddings/semantic
+    params:
+      - seed
+      - graph_encoder
+    outs:
+      - models/graph_encoder
+      - data/embeddings/structural
+    metrics:
+      - reports/graph_encoder.json:
+          cache: false
+    plots:
+      - reports/graph_encoder_loss.csv:
+          x: epoch
+          cache: false

@@ -55,11 +55,42 @@ class QAParams:
 
 
 @dataclass(frozen=True)
+class TextEncoderParams:
+    model_path: str
+    pooling: str
+    normalize: bool
+    max_length: int
+    batch_size: int
+    device: str
+
+
+@dataclass(frozen=True)
+class GraphEncoderParams:
+    composition: str
+    score: str
+    init_dim: int
+    embed_dim: int
+    layers: int
+    dropout: float
+    skip: bool
+    inductive: bool
+    epochs: int
+    batch_graphs: int
+    lr: float
+    label_smoothing: float
+    held_out_fraction: float
+    compare: list[str]
+    device: str
+
+
+@dataclass(frozen=True)
 class Params:
     seed: int
     ingest: IngestParams
     split: SplitParams
     qa: QAParams
+    text_encoder: TextEncoderParams
+    graph_encoder: GraphEncoderParams
     extra: dict[str, Any] = field(default_factory=dict)  # sections of later stages
 
 

@@ -35,7 +35,7 @@ loggers:
     level: INFO
     handlers: [api]
   prefect.task_runs:
-    level: NOTSET
+    level: INFO
     handlers: [api]
   prefect.server:
     level: "${PREFECT_SERVER_LOGGING_LEVEL}"

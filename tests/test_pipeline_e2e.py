@@ -56,15 +56,20 @@ def lock_entries(path: Path) -> dict:
 
 def test_repro_from_clean_clone_reproduces_lock_and_is_idempotent(clone):
     committed = lock_entries(clone / "dvc.lock")
-    run(["dvc", "repro", "qa"], clone)
+    run(["dvc", "repro", "graph_encoder"], clone)
     assert (clone / "data" / "graphs" / "CV01S.json").is_file()
     assert (clone / "data" / "qa" / "train.json").is_file()
-    # same code + params + inputs -> byte-identical outputs (the lock holds their md5s)
+    # same code + params + inputs -> byte-identical data outputs (the lock holds their md5s)
     assert lock_entries(clone / "dvc.lock") == committed
-    again = run(["dvc", "repro", "qa"], clone)
+    # structural embeddings for every graph, random graphs included
+    graph_ids = {p.stem for d in ("graphs", "subgraphs", "random_graphs") for p in (clone / "data" / d).glob("*.json")}
+    embedded = {p.stem for p in (clone / "data" / "embeddings" / "structural").glob("*.safetensors")}
+    assert graph_ids == embedded
+    assert (clone / "models" / "graph_encoder" / "model.safetensors").is_file()
+    again = run(["dvc", "repro", "graph_encoder"], clone)
     assert "Running stage" not in again.stdout
     metrics = run(["dvc", "metrics", "show", "--json"], clone).stdout
-    assert "pairs" in metrics and "graspable_per_family" in metrics
+    assert "pairs" in metrics and "graspable_per_family" in metrics and "link_prediction" in metrics
 
 
 def test_bad_document_fails_without_partial_output(clone):

@@ -1,0 +1,30 @@
+"""DVC stage `text_encoder`: every entity/relation name -> data/embeddings/semantic.safetensors,
+plus the token dictionary data/embeddings/dictionary.json."""
+
+from pipeline.config import load_params
+from pipeline.encoders.flows import text_encoder_flow
+from pipeline.encoders.store import save_vectors
+from pipeline.io import atomic_directory, atomic_write_json
+from pipeline.orchestration import run_stage
+
+GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
+
+
+def main() -> None:
+    params = load_params()
+    p = params.text_encoder
+    result = text_encoder_flow(GRAPH_DIRS, p, params.seed, ".cache/text_encoder")
+    with atomic_directory("data/embeddings/semantic") as tmp:
+        result.dictionary.save(tmp / "dictionary.json")
+        save_vectors(tmp / "vectors.safetensors", result.dictionary.names, result.vectors,
+                     model=p.model_path, pooling=p.pooling, fingerprint=result.model_fingerprint)
+    atomic_write_json("reports/text_encoder.json", {
+        "names": len(result.dictionary.names),
+        "dim": int(result.vectors.shape[1]),
+        "encoded_now": result.encoded,
+        "seconds": round(result.seconds, 2),
+    })
+
+
+if __name__ == "__main__":
+    run_stage(main)
