@@ -6,7 +6,7 @@ Fails with every document error (file:line: what) and writes nothing if any docu
 from pipeline.config import load_params
 from pipeline.graphs.flows import document_paths, ingest_flow, raise_for_errors
 from pipeline.graphs.store import write_graphs
-from pipeline.graphs.tables import product_summary, write_triples_parquet
+from pipeline.graphs.tables import corpus_summary, product_summary, write_triples_parquet
 from pipeline.io import atomic_write_json
 from pipeline.orchestration import run_stage
 
@@ -19,20 +19,12 @@ def main() -> None:
     products = {o.document.product: {"title": o.document.title, "family": o.document.family,
                                      "document": o.path, **product_summary(o.document, o.graph)}
                 for o in outcomes}
-    families: dict[str, set[str]] = {}
-    for o in outcomes:
-        graspable = {n for n, t in {**o.document.parts, **o.document.tools}.items() if t == "graspable"}
-        families.setdefault(o.document.family, set()).update(graspable)
-    all_objects = {n for o in outcomes for n in {**o.document.parts, **o.document.tools}}
 
     write_graphs(graphs, "data/graphs")
     write_triples_parquet(graphs, "data/triples.parquet")
     atomic_write_json("data/products.json", products)
     atomic_write_json("reports/ingest.json", {
-        "products": len(graphs),
-        "triples": sum(len(g.triples) for g in graphs),
-        "distinct_parts_and_tools": len(all_objects),
-        "graspable_per_family": {f: len(s) for f, s in sorted(families.items())},
+        **corpus_summary([o.document for o in outcomes], graphs),
         "per_product": {p: {k: v for k, v in s.items() if k in ("steps", "operations", "triples")}
                         for p, s in products.items()},
     })

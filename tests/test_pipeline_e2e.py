@@ -56,7 +56,7 @@ def lock_entries(path: Path) -> dict:
 
 def test_repro_from_clean_clone_reproduces_lock_and_is_idempotent(clone):
     committed = lock_entries(clone / "dvc.lock")
-    run(["dvc", "repro", "graph_encoder"], clone)
+    run(["dvc", "repro", "qa", "graph_encoder"], clone)
     assert (clone / "data" / "graphs" / "CV01S.json").is_file()
     assert (clone / "data" / "qa" / "train.json").is_file()
     # same code + params + inputs -> byte-identical data outputs (the lock holds their md5s)
@@ -66,7 +66,7 @@ def test_repro_from_clean_clone_reproduces_lock_and_is_idempotent(clone):
     embedded = {p.stem for p in (clone / "data" / "embeddings" / "structural").glob("*.safetensors")}
     assert graph_ids == embedded
     assert (clone / "models" / "graph_encoder" / "model.safetensors").is_file()
-    again = run(["dvc", "repro", "graph_encoder"], clone)
+    again = run(["dvc", "repro", "qa", "graph_encoder"], clone)
     assert "Running stage" not in again.stdout
     metrics = run(["dvc", "metrics", "show", "--json"], clone).stdout
     assert "pairs" in metrics and "graspable_per_family" in metrics and "link_prediction" in metrics

@@ -48,9 +48,9 @@ class EntityFeatures(nn.Module):
 
     def forward(self, names: list[str], extra: dict[str, Tensor] | None = None) -> Tensor:
         if extra is not None:  # semantic vectors of names outside the dictionary (inductive only)
-            rows = [self.table[self.index[n]] if n in self.index else extra[n] for n in names]
+            rows = [self.table[self.index[n]] if n in self.index else extra[n].to(self.table.device) for n in names]
             return torch.stack(rows)
-        return self.table[torch.tensor([self.index[n] for n in names], dtype=torch.long)]
+        return self.table[torch.tensor([self.index[n] for n in names], dtype=torch.long, device=self.table.device)]
 
 
 @dataclass
@@ -101,7 +101,12 @@ class LinkPredictor(nn.Module):
         super().__init__()
         self.features, self.encoder, self.score = features, encoder, score
 
+    @property
+    def device(self) -> torch.device:
+        return self.features.table.device
+
     def encode(self, batch: Batch, names: list[str], extra: dict[str, Tensor] | None = None) -> tuple[Tensor, Tensor]:
+        batch = batch.to(self.device)
         return self.encoder(self.features(names, extra), batch.edge_index, batch.edge_type)
 
 
@@ -162,7 +167,8 @@ def train_link_prediction(model: LinkPredictor, graphs: list[GraphData], cfg: Tr
         for i in range(0, len(order), cfg.batch_graphs):
             items = [graphs[j] for j in order[i:i + cfg.batch_graphs]]
             batch, names, offsets = _batch(items)
-            heads, rels, qgraph, pairs = _queries(items, offsets)
+            heads, rels, qgraph, pairs = (t.to(model.device) for t in _queries(items, offsets))
+            batch = batch.to(model.device)
             ent, rel = model.encode(batch, names)
             logits = score_all(ent[heads], rel[rels], ent, model.score)              # [Q, N]
             targets = torch.zeros_like(logits)
@@ -205,7 +211,7 @@ def evaluate_link_prediction(model: LinkPredictor, graphs: list[KnowledgeGraph],
             for q, rr, a in ((idx[h], RELATION_INDEX[r], idx[t]), (idx[t], RELATION_INDEX[r] + NUM_RELATIONS, idx[h])):
                 scores = score_all(ent[q:q + 1], rel[rr:rr + 1], ent, model.score)[0]
                 target = scores[a].item()
-                others = torch.tensor(sorted(true_tails[(q, rr)] - {a}), dtype=torch.long)
+                others = torch.tensor(sorted(true_tails[(q, rr)] - {a}), dtype=torch.long, device=scores.device)
                 if len(others):
                     scores[others] = -float("inf")
                 ranks.append(1.0 + float((scores > target).sum()))
@@ -232,5 +238,5 @@ def embed_graph(model: LinkPredictor, graph: KnowledgeGraph,
     data = to_graph_data(graph)
     batch, names, _ = _batch([data])
     ent, rel = model.encode(batch, names, extra)
-    rel_rows = torch.tensor([RELATION_INDEX[r] for r in graph.relations], dtype=torch.long)
-    return names + list(graph.relations), torch.cat([ent, rel[rel_rows]])
+    rel_rows = torch.tensor([RELATION_INDEX[r] for r in graph.relations], dtype=torch.long, device=rel.device)
+    return names + list(graph.relations), torch.cat([ent, rel[rel_rows]]).cpu()

@@ -30,6 +30,22 @@ def write_triples_parquet(graphs: list[KnowledgeGraph], path: str | Path) -> Non
     atomic_write_bytes(path, buf.getvalue())
 
 
+def corpus_summary(documents: list[AssemblyDocument], graphs: list[KnowledgeGraph]) -> dict[str, object]:
+    """Corpus-level counts for the ingest metrics (distinct objects, graspable per family)."""
+    families: dict[str, set[str]] = {}
+    objects: set[str] = set()
+    for doc in documents:
+        declared = {**doc.parts, **doc.tools}
+        objects |= set(declared)
+        families.setdefault(doc.family, set()).update(n for n, t in declared.items() if t == "graspable")
+    return {
+        "products": len(graphs),
+        "triples": sum(len(g.triples) for g in graphs),
+        "distinct_parts_and_tools": len(objects),
+        "graspable_per_family": {f: len(s) for f, s in sorted(families.items())},
+    }
+
+
 def product_summary(doc: AssemblyDocument, graph: KnowledgeGraph) -> dict[str, object]:
     objects = {**doc.parts, **doc.tools}
     return {
