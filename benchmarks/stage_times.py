@@ -1,14 +1,17 @@
-"""Benchmark: ingest + split + qa at the paper's scale (22,000 training pairs), wall clock.
+"""Benchmark: wall-clock seconds of pipeline stages, run as `dvc repro` runs them.
 
-Runs the three stage scripts, as `dvc repro` does, in a scratch copy of the inputs with
-profiles/paper.yaml applied, and prints seconds per stage and in total.
+Copies the inputs to a scratch directory (empty caches, fresh Prefect home), applies a
+profile, runs every stage up to the last one asked for, and prints the seconds of the
+stages asked for and their total.
 
-    .venv/bin/python benchmarks/data_stages.py [--profile paper]
+    .venv/bin/python benchmarks/stage_times.py                        # ingest+split+qa, paper profile (target < 60 s)
+    .venv/bin/python benchmarks/stage_times.py --profile none --stages text_encoder graph_encoder   # target < 300 s
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -25,33 +28,36 @@ sys.path.insert(0, str(REPO))
 from pipeline.cli import profile_overrides  # noqa: E402
 from pipeline.config import apply_overrides  # noqa: E402
 
-STAGES = ("ingest", "split", "qa")
+ORDER = ("ingest", "split", "qa", "text_encoder", "graph_encoder")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--profile", default="paper", help="profile in profiles/ ('none' for params.yaml as is)")
+    parser.add_argument("--profile", default="paper", help="profile in profiles/ ('none': params.yaml as is)")
+    parser.add_argument("--stages", nargs="+", default=["ingest", "split", "qa"], choices=ORDER,
+                        help="stages to time (their upstream stages run too, untimed)")
     args = parser.parse_args()
     params = yaml.safe_load((REPO / "params.yaml").read_text())
     if args.profile != "none":
         params = apply_overrides(params, profile_overrides(args.profile, REPO / "profiles"))
+    last = max(ORDER.index(s) for s in args.stages)
+    timings: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="assemmate-bench-") as tmp:
         work = Path(tmp)
         shutil.copytree(REPO / "data" / "documents", work / "data" / "documents")
         (work / "params.yaml").write_text(yaml.safe_dump(params))
         env = {**os.environ, "PREFECT_HOME": str(work / ".prefect")}
-        timings = {}
-        for stage in STAGES:
+        for stage in ORDER[:last + 1]:
             start = time.perf_counter()
             subprocess.run([sys.executable, str(REPO / "stages" / f"{stage}.py")], cwd=work, env=env, check=True,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             timings[stage] = time.perf_counter() - start
-        import json
-        pairs = json.loads((work / "reports" / "qa.json").read_text())["pairs"]
-    total = sum(timings.values())
-    print(f"profile={args.profile} pairs={pairs}")
+        qa = work / "reports" / "qa.json"
+        pairs = json.loads(qa.read_text())["pairs"] if qa.exists() else {}
+    timed = {s: timings[s] for s in args.stages}
+    print(f"profile={args.profile} qa_pairs={pairs}")
     print(" ".join(f"{s}={t:.1f}s" for s, t in timings.items()))
-    print(f"ingest+split+qa: {total:.1f} s (target < 60 s)")
+    print(f"{'+'.join(timed)}: {sum(timed.values()):.1f} s")
 
 
 if __name__ == "__main__":
