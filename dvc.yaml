@@ -71,12 +71,12 @@ stages:
     cmd: python stages/text_encoder.py
     deps:
       - stages/text_encoder.py
-      - pipeline/encoders/text.py
-      - pipeline/encoders/vocabulary.py
-      - pipeline/encoders/store.py
-      - pipeline/encoders/flows.py
+      - pipeline/encoders
+      - pipeline/graphs
       - pipeline/orchestration.py
       - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
       - data/graphs
       - data/subgraphs
       - data/random_graphs
@@ -94,8 +94,11 @@ stages:
     deps:
       - stages/graph_encoder.py
       - pipeline/encoders
+      - pipeline/graphs
       - pipeline/orchestration.py
       - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
       - data/graphs
       - data/subgraphs
       - data/random_graphs

@@ -33,7 +33,7 @@ text_encoder:                # semantic name encoder (BERT family, local weights
   pooling: mean              # mean (over tokens) | cls
   normalize: true            # L2-normalise the vectors
   max_length: 64             # tokens per name (long instruction texts are truncated)
-  batch_size: 128
+  batch_size: 1              # 1: each vector depends on its name alone (bitwise reproducible); larger is faster
   device: cpu                # cpu | cuda
 
 graph_encoder:               # CompGCN trained self-supervised by link prediction

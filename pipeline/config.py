@@ -97,6 +97,47 @@ class Params:
 T = TypeVar("T")
 
 
+# Range and choice checks: (section, key) -> (test, what it must be)
+CHECKS: dict[tuple[str, str], tuple[Any, str]] = {
+    ("split", "subgraphs"): (lambda v: v >= 0, ">= 0"),
+    ("split", "min_steps"): (lambda v: v >= 1, ">= 1"),
+    ("split", "random_graphs_per_level"): (lambda v: v >= 0, ">= 0"),
+    ("split", "random_min_steps"): (lambda v: v >= 1, ">= 1"),
+    ("qa", "train_pairs"): (lambda v: v >= 0, ">= 0"),
+    ("qa", "holdout_fraction"): (lambda v: 0 <= v < 1, "in [0, 1)"),
+    ("qa", "test_questions_per_graph"): (lambda v: v is None or v >= 1, "null or >= 1"),
+    ("qa", "random_questions_per_graph"): (lambda v: v is None or v >= 1, "null or >= 1"),
+    ("text_encoder", "pooling"): (lambda v: v in ("mean", "cls"), "mean or cls"),
+    ("text_encoder", "max_length"): (lambda v: v >= 1, ">= 1"),
+    ("text_encoder", "batch_size"): (lambda v: v >= 1, ">= 1"),
+    ("text_encoder", "device"): (lambda v: _device_ok(v), "cpu, or cuda[:N] on a machine with CUDA"),
+    ("graph_encoder", "composition"): (lambda v: v in ("sub", "mult", "corr"), "sub, mult or corr"),
+    ("graph_encoder", "score"): (lambda v: v in ("distmult", "transe"), "distmult or transe"),
+    ("graph_encoder", "init_dim"): (lambda v: v >= 1, ">= 1"),
+    ("graph_encoder", "embed_dim"): (lambda v: v >= 1, ">= 1"),
+    ("graph_encoder", "layers"): (lambda v: v >= 0, ">= 0"),
+    ("graph_encoder", "dropout"): (lambda v: 0 <= v < 1, "in [0, 1)"),
+    ("graph_encoder", "epochs"): (lambda v: v >= 1, ">= 1"),
+    ("graph_encoder", "batch_graphs"): (lambda v: v >= 1, ">= 1"),
+    ("graph_encoder", "lr"): (lambda v: v > 0, "> 0"),
+    ("graph_encoder", "label_smoothing"): (lambda v: 0 <= v < 1, "in [0, 1)"),
+    ("graph_encoder", "held_out_fraction"): (lambda v: 0 < v < 1, "in (0, 1)"),
+    ("graph_encoder", "compare"): (lambda v: all(x in ("sub", "mult", "corr", "none") for x in v),
+                                   "a list of sub, mult, corr, none"),
+    ("graph_encoder", "device"): (lambda v: _device_ok(v), "cpu, or cuda[:N] on a machine with CUDA"),
+}
+
+
+def _device_ok(device: str) -> bool:
+    if device == "cpu":
+        return True
+    if device.startswith("cuda"):
+        import torch
+
+        return torch.cuda.is_available()
+    return False
+
+
 def _coerce(cls: type[T], data: Any, where: str) -> T:
     if not isinstance(data, dict):
         raise ConfigError(f"params: '{where}' must be a mapping")
@@ -109,6 +150,11 @@ def _coerce(cls: type[T], data: Any, where: str) -> T:
     if missing:
         raise ConfigError(f"params: missing key(s) {', '.join(sorted(missing))} in '{where}'")
     values = {name: _value(hints[name], data[name], f"{where}.{name}") for name in names}
+    section = where.rsplit(".", 1)[-1]
+    for name, value in values.items():
+        check = CHECKS.get((section, name))
+        if check and not check[0](value):
+            raise ConfigError(f"params: '{where}.{name}' must be {check[1]}, got {value!r}")
     if "extra" in hints:
         values["extra"] = {k: data[k] for k in unknown}
     return cls(**values)

@@ -61,8 +61,3 @@ def weighted_jaccard(prediction: str, gold: str) -> float:
         return 1.0
     return sum(min(pred[k], ref[k]) for k in keys) / sum(max(pred[k], ref[k]) for k in keys)
 
-
-def score(prediction: str, gold: str) -> dict[str, float]:
-    """All three metrics of one prediction (the caller picks by question kind)."""
-    return {"acc": accuracy(prediction, gold), "nlcs": nlcs(prediction, gold),
-            "wjaccard": weighted_jaccard(prediction, gold)}

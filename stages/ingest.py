@@ -16,8 +16,8 @@ def main() -> None:
     outcomes = ingest_flow(document_paths([params.ingest.documents_dir]))
     raise_for_errors(outcomes)
     graphs = [o.graph for o in outcomes]
-    products = {o.document.product: {"title": o.document.title, "family": o.document.family,
-                                     "document": o.path, **product_summary(o.document, o.graph)}
+    products = {o.document.product: {"title": o.document.title, "document": o.path,
+                                     **product_summary(o.document, o.graph)}
                 for o in outcomes}
 
     write_graphs(graphs, "data/graphs")

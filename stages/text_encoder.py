@@ -1,5 +1,5 @@
-"""DVC stage `text_encoder`: every entity/relation name -> data/embeddings/semantic.safetensors,
-plus the token dictionary data/embeddings/dictionary.json."""
+"""DVC stage `text_encoder`: every entity/relation name -> data/embeddings/semantic/vectors.safetensors,
+plus the token dictionary data/embeddings/semantic/dictionary.json."""
 
 from pipeline.config import load_params
 from pipeline.encoders.flows import text_encoder_flow

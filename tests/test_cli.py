@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -52,14 +53,15 @@ def test_every_subcommand_has_help():
     assert set(sub.choices) >= {"validate", "profile"}
     for name, p in sub.choices.items():
         assert p.description, name
-        assert sub._choices_actions, name
-    for choice in sub._choices_actions:
-        assert choice.help
+        assert "--help" in p.format_help()
+    assert {c.dest for c in sub._choices_actions} == set(sub.choices)
+    assert all(c.help for c in sub._choices_actions)
 
 
 def test_console_script_runs():
-    proc = subprocess.run([sys.executable, "-m", "pipeline.cli", "--help"], capture_output=True, text=True, cwd=REPO)
-    assert proc.returncode == 0 and "validate" in proc.stdout
+    script = Path(sys.executable).parent / "assemmate"   # installed by pyproject's [project.scripts]
+    proc = subprocess.run([str(script), "validate", "--help"], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 0 and "FILE:LINE" in proc.stdout
 
 
 @pytest.mark.parametrize("argv", [[], ["bogus"]])

@@ -34,3 +34,16 @@ def test_overrides():
     assert data == {"qa": {"train_pairs": 1}}
     with pytest.raises(ConfigError):
         apply_overrides(data, {"qa.nope": 5})
+
+
+@pytest.mark.parametrize("section,key,value", [
+    ("graph_encoder", "batch_graphs", 0), ("text_encoder", "batch_size", 0), ("qa", "train_pairs", -1),
+    ("graph_encoder", "composition", "conv"), ("qa", "holdout_fraction", 1.5), ("graph_encoder", "compare", ["x"]),
+])
+def test_out_of_range_params_are_config_errors(tmp_path, section, key, value):
+    data = yaml.safe_load((REPO / "params.yaml").read_text())
+    data[section][key] = value
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=f"{section}.{key}' must be"):
+        load_params(path)

@@ -1,4 +1,5 @@
-"""End to end (slow): `dvc repro` of the data stages in a fresh clone of this repository.
+"""End to end (slow): `dvc repro` in a fresh git repository holding the tracked files of this
+checkout (as in the working tree, so uncommitted edits are tested too).
 
 Checks that the stages run from a clean checkout, reproduce the committed dvc.lock byte for
 byte (same seed -> same graphs and QA files), that a second `dvc repro` does nothing, and
@@ -35,7 +36,7 @@ def run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedPr
 
 @pytest.fixture(scope="module")
 def clone(tmp_path_factory) -> Path:
-    """A fresh `git clone` of the working tree's committed and staged files."""
+    """A new git repository with the working-tree copies of every tracked file."""
     dest = tmp_path_factory.mktemp("clone") / "repo"
     files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.split(b"\0")
     for name in filter(None, files):

@@ -26,7 +26,12 @@ from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.qa.mentions import ORDINALS
 
 _ORDINAL = {w: i for i, w in enumerate(ORDINALS) if i}
-_ORD = "|".join(sorted(_ORDINAL, key=len, reverse=True))
+_ORD = "|".join(sorted(_ORDINAL, key=len, reverse=True)) + r"|\d+(?:st|nd|rd|th)"
+
+
+def _ordinal_value(word: str) -> int:
+    word = word.lower()
+    return _ORDINAL[word] if word in _ORDINAL else int(word[:-2])
 _NAMED_TYPES = ("part", "tool", "workspace")
 
 
@@ -97,9 +102,9 @@ class EntityLinker:
         for pattern, kind in _patterns(tuple(self.products)):
             for m in pattern.finditer(question):
                 product = _canonical_product(m["product"], self.products)
-                step = int(m["step"]) if m.groupdict().get("step") else _ORDINAL[m["stepw"].lower()]
+                step = int(m["step"]) if m.groupdict().get("step") else _ordinal_value(m["stepw"])
                 if kind == "op":
-                    op = int(m["op"]) if m.groupdict().get("op") else _ORDINAL[m["opw"].lower()]
+                    op = int(m["op"]) if m.groupdict().get("op") else _ordinal_value(m["opw"])
                     entity = schema.operation_id(product, step, op)
                 else:
                     entity = schema.step_id(product, step)

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from pipeline.encoders.compgcn import CompGCNEncoder
@@ -37,12 +38,15 @@ def load_graph_encoder(directory: str | Path, names: list[str], semantic: torch.
     try:
         config = json.loads((directory / "config.json").read_text(encoding="utf-8"))
         state = load_file(str(directory / "model.safetensors"))
-    except (OSError, ValueError) as e:
-        raise ConfigError(f"{directory}: no trained graph encoder there ({e}); run the graph_encoder stage") from None
-    if config["inductive"]:
-        features = EntityFeatures(names, semantic, True, config["feature_dim"])
-    else:
-        features = EntityFeatures(config["names"], None, False, config["feature_dim"])
-    model = LinkPredictor(features, CompGCNEncoder(**config["encoder"]), config["score"])
-    model.load_state_dict(state, strict=True)
+        if config["inductive"]:
+            if semantic is None or semantic.shape[1] != config["feature_dim"]:
+                raise ValueError(f"an inductive model needs {config['feature_dim']}-d semantic vectors of the text "
+                                 f"encoder it was trained on ({config.get('text_encoder', '?')})")
+            features = EntityFeatures(names, semantic, True, config["feature_dim"])
+        else:
+            features = EntityFeatures(config["names"], None, False, config["feature_dim"])
+        model = LinkPredictor(features, CompGCNEncoder(**config["encoder"]), config["score"])
+        model.load_state_dict(state, strict=True)
+    except (OSError, ValueError, KeyError, TypeError, RuntimeError, SafetensorError) as e:
+        raise ConfigError(f"{directory}: cannot load the graph encoder ({e}); run the graph_encoder stage") from None
     return model.eval(), config

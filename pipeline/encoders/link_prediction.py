@@ -168,7 +168,7 @@ def train_link_prediction(model: LinkPredictor, graphs: list[GraphData], cfg: Tr
             items = [graphs[j] for j in order[i:i + cfg.batch_graphs]]
             batch, names, offsets = _batch(items)
             heads, rels, qgraph, pairs = (t.to(model.device) for t in _queries(items, offsets))
-            batch = batch.to(model.device)
+            batch = batch.to(model.device)   # (encode moves it too; qgraph is compared with batch.batch)
             ent, rel = model.encode(batch, names)
             logits = score_all(ent[heads], rel[rels], ent, model.score)              # [Q, N]
             targets = torch.zeros_like(logits)

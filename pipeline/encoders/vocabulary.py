@@ -1,7 +1,7 @@
 """The name dictionary and the graph-token layout (DESIGN.md, "Graph tokens").
 
 All entity and relation names of all graphs, in one fixed order drawn at random with the
-pipeline seed, saved as ``data/embeddings/dictionary.json`` so that training and inference
+pipeline seed, saved as ``data/embeddings/semantic/dictionary.json`` so that training and inference
 lay out tokens identically. A graph's tokens are its own entities and relations in
 dictionary order (an unordered representation of the whole graph). Names the dictionary
 has never seen (a new product at inference) follow the known ones, ordered by a seeded

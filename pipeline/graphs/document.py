@@ -85,9 +85,15 @@ class AssemblyDocument:
     tools: dict[str, str]       # name -> object type
     workspaces: list[str]
     steps: list[Step]
+    _graph: KnowledgeGraph | None = field(default=None, repr=False, compare=False)
 
     def to_graph(self) -> KnowledgeGraph:
-        """The document as a knowledge graph (every relation of the schema)."""
+        """The document as a knowledge graph (every relation of the schema); built once."""
+        if self._graph is None:
+            self._graph = self._build_graph()
+        return self._graph
+
+    def _build_graph(self) -> KnowledgeGraph:
         kinds = {**{n: "part" for n in self.parts}, **{n: "tool" for n in self.tools},
                  **{n: "workspace" for n in self.workspaces}}
         builder = GraphBuilder(self.product, {schema.name_to_id(n): t for n, t in {**self.parts, **self.tools}.items()})
@@ -155,9 +161,9 @@ class _Parser:
                 title, title_line = line[2:].strip(), no
             elif sections:
                 sections[-1][2].append((no, raw))
-            elif line and not title:
+            elif line and not title and title_line == 0 and not HEADER_FIELD.match(line):
                 self.error(no, "the document must start with a title line '# <PRODUCT> — <name>'")
-                title_line = -1
+                title_line = -1   # reported once; header fields below are still read
             elif (m := HEADER_FIELD.match(line)):
                 key = m["key"].strip().lower()
                 if key in fields:
@@ -191,7 +197,7 @@ class _Parser:
                 seen_sections[key] = line_no
                 for row_no, row in self._table(body, line_no, key):
                     self._declare(key, row, row_no, parts, tools, workspaces, declared_at)
-        if not steps and not any("Step" in e.message for e in self.errors):
+        if not steps and not any(STEP_HEADING.match(h) for h, _, _ in sections):
             self.error(0, "the document has no '## Step <n> — <title>' sections")
         self._check_step_numbers(steps)
         resolver = _Resolver(parts, tools, workspaces)

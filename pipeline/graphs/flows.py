@@ -78,9 +78,9 @@ class SplitResult:
 
 @stage_task()
 def random_graphs_task(sources: list[KnowledgeGraph], count: int, min_steps: int, max_steps: int,
-                       seed: int) -> dict[str, list[KnowledgeGraph]]:
+                       seed: int, taken_ids: list[str]) -> dict[str, list[KnowledgeGraph]]:
     """Both levels in one task: they share the set of taken ids, so ids are unique across levels."""
-    taken = {g.product for g in sources}
+    taken = set(taken_ids)
     return {level: random_graphs(sources, level, count, min_steps, max_steps, seed, taken) for level in LEVELS}
 
 
@@ -99,7 +99,11 @@ def split_flow(graph_dir: str, test_products: list[str], subgraphs: int, min_ste
         raise ConfigError(f"split.test_products names products without a document: {', '.join(unknown)}")
     train = [g for g in graphs if g.product not in test_products]
     test = [g for g in graphs if g.product in test_products]
-    random = random_graphs_task.submit(quote(graphs), random_per_level, random_min_steps, random_max_steps, seed)
+    # Random graphs recombine the training products only: they test generalisation to new
+    # structure over the known vocabulary, and every graph trains the graph encoder, so
+    # test products' steps must not reach them.
+    random = random_graphs_task.submit(quote(train), random_per_level, random_min_steps, random_max_steps, seed,
+                                       sorted(g.product for g in graphs))
     subs = sample_subgraphs(train, subgraphs, min_steps, max_steps, seed)
     logger.info("%d training graphs -> %d subgraphs; %d test graphs", len(train), len(subs), len(test))
     result = SplitResult(train, test, subs, results([random])[0])

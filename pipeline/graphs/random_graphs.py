@@ -57,7 +57,7 @@ def random_graphs(sources: list[KnowledgeGraph], level: str, count: int, min_ste
             for _ in range(n_steps):
                 g, s = rng.choice(steps)
                 sid = builder.add_step(step_detail(g, s))
-                for g_op, op in rng.sample(ops, rng.randint(1, 5)):
+                for g_op, op in rng.sample(ops, rng.randint(1, min(5, len(ops)))):
                     builder.add_operation(sid, operation_attributes(g_op, op))
         out.append(builder.build())
     return out

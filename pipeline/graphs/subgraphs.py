@@ -44,9 +44,9 @@ def sample_subgraphs(graphs: list[KnowledgeGraph], count: int, min_steps: int, m
                      seed: int) -> list[KnowledgeGraph]:
     """``count`` distinct step runs across ``graphs`` (never a whole graph), seeded.
 
-    Runs are drawn by picking a graph uniformly, then a length in [min_steps, max_steps]
-    and a start uniformly; duplicates are redrawn. Raises :class:`ConfigError` if fewer than
-    ``count`` distinct runs exist.
+    Runs are drawn uniformly without replacement from every run of ``min_steps`` to
+    ``max_steps`` steps of every graph. Raises :class:`ConfigError` if fewer than ``count``
+    distinct runs exist.
     """
     if min_steps < 1 or max_steps < min_steps:
         raise ConfigError(f"split: need 1 <= min_steps <= max_steps, got {min_steps}..{max_steps}")
@@ -60,13 +60,5 @@ def sample_subgraphs(graphs: list[KnowledgeGraph], count: int, min_steps: int, m
         raise ConfigError(f"split: asked for {count} subgraphs, but only {len(candidates)} distinct "
                           f"runs of {min_steps}..{max_steps} steps exist")
     by_id = {g.graph_id: g for g in graphs}
-    rng = random.Random(seed)
-    chosen: dict[tuple[str, int, int], None] = {}
-    graph_ids = sorted(by_id)
-    while len(chosen) < count:
-        g = by_id[rng.choice(graph_ids)]
-        n = len(g.steps())
-        length = rng.randint(min_steps, min(max_steps, n - 1))
-        first = rng.randint(1, n - length + 1)
-        chosen.setdefault((g.graph_id, first, first + length - 1))
+    chosen = random.Random(seed).sample(candidates, count)
     return [step_run(by_id[gid], a, b) for gid, a, b in chosen]

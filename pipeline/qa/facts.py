@@ -1,4 +1,4 @@
-"""Answerable facts of a graph, one per (category, anchor): what a question can ask.
+"""Answerable facts of a graph (category, anchor, slots -> answer): what a question can ask.
 
 A fact's answer is derived from the graph alone, so every question rendered from it is
 answerable from that graph (tests re-derive each answer by querying the triples).

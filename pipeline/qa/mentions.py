@@ -22,7 +22,11 @@ ORDINALS = ("zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "s
 
 
 def ordinal(n: int) -> str:
-    return ORDINALS[n] if 0 <= n < len(ORDINALS) else f"{n}th"
+    """``3`` -> "third"; past the words, "16th", "21st", "22nd", "23rd"."""
+    if 0 <= n < len(ORDINALS):
+        return ORDINALS[n]
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
 
 
 def word_forms(entity: str, entity_type: str) -> list[str]:

@@ -12,10 +12,10 @@ logged. Records that were paraphrased carry ``"paraphrased": true``.
 
 from __future__ import annotations
 
+import http.client
 import json
 import logging
 import os
-import urllib.error
 import urllib.request
 from typing import Any
 
@@ -54,7 +54,7 @@ def paraphrase_records(records: list[dict[str, Any]], params: ParaphraseParams,
     for record in records:
         try:
             text = request_paraphrase(record["input"], params)
-        except (OSError, ValueError, urllib.error.URLError):
+        except (OSError, ValueError, http.client.HTTPException):  # URLError is an OSError
             failed += 1
             out.append(record)
             continue

@@ -50,8 +50,8 @@ def test_backbone_is_frozen_under_training(tiny_llama_dir):
     bb = load_backbone(str(tiny_llama_dir), "causal")
     before = {k: v.clone() for k, v in bb.model.state_dict().items()}
     head = torch.nn.Linear(bb.hidden_size, 2)
-    params = [p for p in list(bb.parameters()) + list(head.parameters()) if p.requires_grad]
-    opt = torch.optim.AdamW(params, lr=0.1)
+    # every parameter goes to the optimiser: only freezing can keep the backbone unchanged
+    opt = torch.optim.AdamW(list(bb.parameters()) + list(head.parameters()), lr=0.1)
     bb.train()
     assert not bb.model.training and all(not p.requires_grad for p in bb.parameters())
     ids = bb.tokenizer(["a b c"], return_tensors="pt")
@@ -63,6 +63,8 @@ def test_backbone_is_frozen_under_training(tiny_llama_dir):
         opt.step()
     after = bb.model.state_dict()
     assert all(torch.equal(before[k], after[k]) for k in before)
+    assert all(p.grad is None for p in bb.parameters())
+    assert head.weight.grad is not None
 
 
 def test_no_hub_download_and_4bit_guard(tmp_path):

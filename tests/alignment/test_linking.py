@@ -50,3 +50,8 @@ def test_generated_test_questions_link_their_anchor(corpus_graphs):
 
 def test_no_links_in_unrelated_text(corpus_graphs):
     assert EntityLinker(corpus_graphs[0]).anchors("What is the weather like today?") == []
+
+
+def test_numeric_ordinals_round_trip():
+    from pipeline.qa.mentions import ordinal
+    assert [ordinal(n) for n in (3, 16, 21, 22, 23, 111)] == ["third", "16th", "21st", "22nd", "23rd", "111th"]

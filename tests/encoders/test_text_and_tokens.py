@@ -81,3 +81,21 @@ def test_graph_tokens_matrices(tiny_graph):
     assert torch.equal(tok.semantic[0], sem.vectors[sem.index[tok.names[0]]])
     with pytest.raises(GraphError, match="semantic embedding"):
         graph_tokens(tiny_graph, d, struct, VectorLookup(names[:-1], sem.vectors[:-1]))
+
+
+def test_batch_size_one_vectors_do_not_depend_on_other_names():
+    enc = TextEncoder(MODEL, batch_size=1)
+    alone = enc.encode_names(["Spring_Seat"])[0]
+    mixed = enc.encode_names(["Press_the_seat_to_the_shoulder_max_1.5_kN", "Spring_Seat", "x"])[1]
+    assert torch.equal(alone, mixed)
+
+
+def test_corrupt_vector_file_is_a_graph_error(tmp_path):
+    from pipeline.encoders.store import load_vectors, save_vectors
+    bad = tmp_path / "bad.safetensors"
+    bad.write_bytes(b"\x00garbage")
+    with pytest.raises(GraphError):
+        load_vectors(bad)
+    save_vectors(tmp_path / "ok.safetensors", ["a", "b"], torch.ones(2, 3), graph_id="g")
+    names, vecs, meta = load_vectors(tmp_path / "ok.safetensors")
+    assert names == ["a", "b"] and vecs.shape == (2, 3) and meta == {"graph_id": "g"}

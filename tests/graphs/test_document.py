@@ -171,3 +171,8 @@ def test_fuzz_mutated_document(data):
                 cells[j] = data.draw(st.text(alphabet="ab -—;.|0123456789", max_size=12))
                 lines[i] = "|".join(cells)
     _parse_or_project_error("\n".join(lines).encode("utf-8", "surrogatepass"))
+
+
+def test_missing_title_is_reported_once(tiny_doc_text):
+    errs = errors_of(tiny_doc_text.replace("# TX01S — Test valve\n", "Some prose first.\n"))
+    assert [m for _, m in errs] == ["the document must start with a title line '# <PRODUCT> — <name>'"]

@@ -52,3 +52,13 @@ def test_random_graphs_are_valid_and_use_new_ids(corpus_graphs, level):
         KnowledgeGraph.from_dict(g.to_dict())  # round trip re-validates against the schema
         for op in g.all_operations():
             assert g.tails(op, "hasaction") and g.tails(op, "acts_on")
+
+
+def test_products_too_short_for_a_run_are_skipped(corpus_graphs, tiny_graph):
+    subs = sample_subgraphs([corpus_graphs[0], tiny_graph], 3, 2, 5, seed=0)   # tiny has only 2 steps
+    assert len(subs) == 3 and all(s.product == corpus_graphs[0].product for s in subs)
+
+
+def test_random_graphs_from_few_operations(tiny_graph):
+    graphs = random_graphs([tiny_graph], "operation", 2, 1, 2, seed=0, taken_ids={"TX01S"})
+    assert all(1 <= len(g.all_operations()) <= 2 * 3 for g in graphs)
