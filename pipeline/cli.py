@@ -13,6 +13,7 @@ from pathlib import Path
 
 import yaml
 
+from pipeline.config import PARAMS_FILE, apply_overrides
 from pipeline.errors import AssemMateError, ConfigError, DocumentErrors
 
 PROFILES_DIR = Path("profiles")
@@ -59,7 +60,17 @@ def profile_overrides(name: str, directory: Path = PROFILES_DIR) -> dict[str, ob
 def cmd_profile(args: argparse.Namespace) -> int:
     # Compact JSON is valid YAML with no spaces, so the flags survive $(...) word splitting.
     overrides = profile_overrides(args.name)
-    print(" ".join(f"-S {key}={json.dumps(value, separators=(',', ':'))}" for key, value in overrides.items()))
+    params = yaml.safe_load(PARAMS_FILE.read_text(encoding="utf-8")) if PARAMS_FILE.is_file() else None
+    if params is not None:
+        apply_overrides(params, overrides)          # every key must exist in params.yaml
+    flags = []
+    for key, value in overrides.items():
+        text = json.dumps(value, separators=(",", ":"), ensure_ascii=False)
+        if any(c.isspace() for c in text):
+            raise ConfigError(f"profile {args.name}: the value of {key} contains spaces, which $(...) would split; "
+                              f"pass it by hand: -S '{key}={text}'")
+        flags.append(f"-S {key}={text}")
+    print(" ".join(flags))
     return 0
 
 

@@ -69,3 +69,15 @@ def test_bad_usage_exits_2(argv):
     with pytest.raises(SystemExit) as info:
         main(argv)
     assert info.value.code == 2
+
+
+def test_profile_rejects_unknown_keys_and_spaced_values(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "params.yaml").write_text((REPO / "params.yaml").read_text())
+    (tmp_path / "profiles").mkdir()
+    (tmp_path / "profiles" / "typo.yaml").write_text("qa.train_pair: 5\n")
+    (tmp_path / "profiles" / "spaced.yaml").write_text("text_encoder.model_path: /models/my bert\n")
+    assert main(["profile", "typo"]) == 1
+    assert "no key 'train_pair'" in capsys.readouterr().err
+    assert main(["profile", "spaced"]) == 1
+    assert "contains spaces" in capsys.readouterr().err

@@ -57,15 +57,27 @@ def ingest_flow(paths: list[str]) -> list[ParseOutcome]:
 
 
 def raise_for_errors(outcomes: list[ParseOutcome]) -> None:
+    """Raise every document's errors, then the corpus-level ones: a product defined twice,
+    or a name that two documents give different entity types or object types."""
     errors = [e for o in outcomes for e in o.errors]
     if errors:
         raise DocumentErrors(errors)
     products: dict[str, str] = {}
+    kinds: dict[str, tuple[str, str]] = {}      # entity -> (type, first document)
     for o in outcomes:
         pid = o.document.product
         if pid in products:
-            raise DocumentErrors([DocumentError(o.path, 0, f"product {pid} is also defined in {products[pid]}")])
-        products[pid] = o.path
+            errors.append(DocumentError(o.path, 0, f"product {pid} is also defined in {products[pid]}"))
+        products.setdefault(pid, o.path)
+        object_types = {h: t for h, r, t in o.graph.triples if r == "hastype"}
+        for entity, etype in o.graph.entity_types.items():
+            kind = f"{etype} ({object_types[entity]})" if entity in object_types else etype
+            first = kinds.setdefault(entity, (kind, o.path))
+            if first[0] != kind and etype not in ("detail",):
+                errors.append(DocumentError(o.path, 0, f"{entity!r} is a {kind} here but a {first[0]} in {first[1]}; "
+                                                       "one name must mean one kind of object across documents"))
+    if errors:
+        raise DocumentErrors(errors)
 
 
 @dataclass

@@ -176,3 +176,18 @@ def test_fuzz_mutated_document(data):
 def test_missing_title_is_reported_once(tiny_doc_text):
     errs = errors_of(tiny_doc_text.replace("# TX01S — Test valve\n", "Some prose first.\n"))
     assert [m for _, m in errs] == ["the document must start with a title line '# <PRODUCT> — <name>'"]
+
+
+def test_corpus_level_conflicts_are_reported(tiny_doc_text, tmp_path):
+    from pipeline.graphs.flows import ParseOutcome, raise_for_errors
+
+    def outcome(text, name):
+        doc = parse(text, name)
+        return ParseOutcome(name, doc, doc.to_graph(), [])
+
+    other = (tiny_doc_text.replace("TX01S", "TX02S")
+             .replace("| Grease | 1 | consumable |", "| Grease | 1 | graspable |"))
+    with pytest.raises(DocumentErrors, match="'Grease' is a part \\(graspable\\) here but a part \\(consumable\\)"):
+        raise_for_errors([outcome(tiny_doc_text, "TX01S.md"), outcome(other, "TX02S.md")])
+    with pytest.raises(DocumentErrors, match="product TX01S is also defined"):
+        raise_for_errors([outcome(tiny_doc_text, "TX01S.md"), outcome(tiny_doc_text, "TX01S.md")])
