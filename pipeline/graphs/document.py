@@ -281,6 +281,9 @@ class _Parser:
         if schema.parse_step_id(schema.name_to_id(name)) or schema.parse_operation_id(schema.name_to_id(name)):
             self.error(no, f"{what} name {name!r} looks like a step or operation id")
             return False
+        if schema.name_to_id(name) in schema.RELATIONS:  # names and relations share one token dictionary
+            self.error(no, f"{what} name {name!r} is a relation name; choose another")
+            return False
         return True
 
     # ---- steps --------------------------------------------------------------------

@@ -191,3 +191,8 @@ def test_corpus_level_conflicts_are_reported(tiny_doc_text, tmp_path):
         raise_for_errors([outcome(tiny_doc_text, "TX01S.md"), outcome(other, "TX02S.md")])
     with pytest.raises(DocumentErrors, match="product TX01S is also defined"):
         raise_for_errors([outcome(tiny_doc_text, "TX01S.md"), outcome(tiny_doc_text, "TX01S.md")])
+
+
+def test_names_may_not_be_relation_names(tiny_doc_text):
+    bad = replace_line(tiny_doc_text, "| Workbench |\n", "| Workbench |\n| at |\n")
+    assert any("is a relation name" in m for _, m in errors_of(bad))
