@@ -4,7 +4,8 @@
     L_penalty = lambda / N * sum_i sum_{j <= k} topk_logits[i, j] ** 2
 
 over the N scored positions i (targets not equal to ``ignore_index``); ``topk_logits[i]`` are
-the k largest logits of position i. The penalty keeps logits small, and the cap keeps it
+the k largest logits of position i. Logits of -inf (choices masked out, e.g. by the pointer
+decoder) are no choice at all and add nothing to the penalty. The penalty keeps logits small, and the cap keeps it
 from ever outweighing a tenth (``max_ratio``) of the cross-entropy.
 """
 
@@ -36,5 +37,6 @@ def alignment_loss(logits: Tensor, targets: Tensor, lam: float = 1e-5, k: int = 
         return LossParts(zero, zero, zero)
     ce = F.cross_entropy(scored, targets[valid])
     top = scored.topk(min(k, scored.shape[-1]), dim=-1).values
+    top = top.masked_fill(torch.isinf(top), 0.0)
     penalty = lam / scored.shape[0] * (top ** 2).sum()
     return LossParts(ce + torch.minimum(penalty, max_ratio * ce), ce, penalty)

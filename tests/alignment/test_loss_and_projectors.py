@@ -47,3 +47,12 @@ def test_projectors_shapes_and_softmax():
     assert raw.shape == (5, 3) and not torch.allclose(raw.sum(-1), torch.ones(5))
     with pytest.raises(ValueError):
         Projector(6, 3, activation="relu")
+
+
+def test_masked_choices_add_nothing_to_the_penalty():
+    logits = torch.tensor([[2.0, float("-inf"), 0.0], [float("-inf"), 0.0, 1.0]], requires_grad=True)
+    parts = alignment_loss(logits, TARGETS.new_tensor([0, 2]), lam=1e-3, k=3)
+    assert parts.penalty.item() == pytest.approx(1e-3 / 2 * (4 + 0 + 0 + 1), abs=1e-7)
+    assert parts.ce.item() == pytest.approx(CE, abs=1e-6)
+    parts.total.backward()
+    assert torch.isfinite(logits.grad).all()
