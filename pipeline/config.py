@@ -84,6 +84,48 @@ class GraphEncoderParams:
 
 
 @dataclass(frozen=True)
+class BackboneParams:
+    model_path: str
+    kind: str
+    load_in_4bit: bool
+
+
+@dataclass(frozen=True)
+class GCNParams:
+    init_dim: int
+    embed_dim: int
+    layers: int
+    composition: str
+    dropout: float
+
+
+@dataclass(frozen=True)
+class AlignParams:
+    mode: str
+    backbone: BackboneParams
+    decoder: str
+    constrain_generation: bool
+    max_answer_tokens: int
+    max_answer_entities: int
+    projector_activation: str
+    context_tokens: int
+    max_graph_tokens: int
+    fuzzy_cutoff: float
+    gcn: GCNParams
+    train_pairs: int | None
+    epochs: int
+    batch_size: int
+    lr: float
+    weight_decay: float
+    warmup_fraction: float
+    grad_clip: float
+    penalty_lambda: float
+    penalty_k: int
+    penalty_max_ratio: float
+    device: str
+
+
+@dataclass(frozen=True)
 class Params:
     seed: int
     ingest: IngestParams
@@ -91,6 +133,7 @@ class Params:
     qa: QAParams
     text_encoder: TextEncoderParams
     graph_encoder: GraphEncoderParams
+    align: AlignParams
     extra: dict[str, Any] = field(default_factory=dict)  # sections of later stages
 
 
@@ -125,6 +168,29 @@ CHECKS: dict[tuple[str, str], tuple[Any, str]] = {
     ("graph_encoder", "compare"): (lambda v: all(x in ("sub", "mult", "corr", "none") for x in v),
                                    "a list of sub, mult, corr, none"),
     ("graph_encoder", "device"): (lambda v: _device_ok(v), "cpu, or cuda[:N] on a machine with CUDA"),
+    ("align", "mode"): (lambda v: v in ("anchored", "paper"), "anchored or paper"),
+    ("align", "decoder"): (lambda v: v in ("pointer", "generate"), "pointer or generate"),
+    ("align", "max_answer_tokens"): (lambda v: v >= 1, ">= 1"),
+    ("align", "max_answer_entities"): (lambda v: v >= 1, ">= 1"),
+    ("align", "projector_activation"): (lambda v: v in ("softmax", "none"), "softmax or none"),
+    ("align", "context_tokens"): (lambda v: v >= 8, ">= 8"),
+    ("align", "max_graph_tokens"): (lambda v: v >= 1, ">= 1"),
+    ("align", "fuzzy_cutoff"): (lambda v: 0 < v <= 1, "in (0, 1]"),
+    ("align", "train_pairs"): (lambda v: v is None or v >= 1, "null or >= 1"),
+    ("align", "epochs"): (lambda v: v >= 1, ">= 1"),
+    ("align", "batch_size"): (lambda v: v >= 1, ">= 1"),
+    ("align", "lr"): (lambda v: v > 0, "> 0"),
+    ("align", "weight_decay"): (lambda v: v >= 0, ">= 0"),
+    ("align", "warmup_fraction"): (lambda v: 0 <= v < 1, "in [0, 1)"),
+    ("align", "grad_clip"): (lambda v: v > 0, "> 0"),
+    ("align", "penalty_lambda"): (lambda v: v >= 0, ">= 0"),
+    ("align", "penalty_k"): (lambda v: v >= 1, ">= 1"),
+    ("align", "penalty_max_ratio"): (lambda v: v >= 0, ">= 0"),
+    ("align", "device"): (lambda v: _device_ok(v), "cpu, or cuda[:N] on a machine with CUDA"),
+    ("backbone", "kind"): (lambda v: v in ("encoder", "causal"), "encoder or causal"),
+    ("gcn", "composition"): (lambda v: v in ("sub", "mult", "corr"), "sub, mult or corr"),
+    ("gcn", "layers"): (lambda v: v >= 0, ">= 0"),
+    ("gcn", "dropout"): (lambda v: 0 <= v < 1, "in [0, 1)"),
 }
 
 

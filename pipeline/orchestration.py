@@ -37,7 +37,7 @@ from prefect.utilities.annotations import quote  # noqa: E402
 
 from pipeline.errors import AssemMateError  # noqa: E402
 
-__all__ = ["stage_flow", "stage_task", "results", "quote", "get_run_logger", "run_stage"]
+__all__ = ["stage_flow", "stage_task", "results", "run_inline", "quote", "get_run_logger", "run_stage"]
 
 
 class _Outcome:
@@ -95,6 +95,12 @@ def results(futures: Iterable[Any], what: str | None = None) -> list[Any]:
             if done % step == 0 or done == len(futures):
                 logger.info("%d/%d %s", done, len(futures), what)
     return [_unwrap(f.result()) for f in futures]
+
+
+def run_inline(task_fn: Any, *args: Any, **kwargs: Any) -> Any:
+    """Run a :func:`stage_task` in the calling thread (a tracked task run, no worker thread)
+    and return its value, re-raising its project error. For work that times itself."""
+    return _unwrap(task_fn(*args, **kwargs))
 
 
 def stage_flow(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:

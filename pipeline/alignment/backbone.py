@@ -35,11 +35,11 @@ class BackboneOutput:
 class Backbone(nn.Module):
     """A frozen Hugging Face model plus its tokenizer."""
 
-    def __init__(self, model: nn.Module, tokenizer, kind: str):
+    def __init__(self, model: nn.Module, tokenizer, kind: str, quantized: bool = False):
         super().__init__()
         if kind not in KINDS:
             raise ConfigError(f"backbone kind must be one of {KINDS}, got {kind!r}")
-        self.model, self.tokenizer, self.kind = model, tokenizer, kind
+        self.model, self.tokenizer, self.kind, self.quantized = model, tokenizer, kind, quantized
         for p in self.model.parameters():
             p.requires_grad_(False)
         self.model.eval()
@@ -49,6 +49,11 @@ class Backbone(nn.Module):
         super().train(mode)
         self.model.eval()
         return self
+
+    def _apply(self, fn, recurse: bool = True):
+        # 4-bit weights stay where bitsandbytes put them (they cannot be moved or cast);
+        # the surrounding model's ``.to(device)`` moves only the trained parts
+        return self if self.quantized else super()._apply(fn, recurse)
 
     @property
     def hidden_size(self) -> int:
@@ -97,4 +102,4 @@ def load_backbone(model_path: str, kind: str, device: str = "cpu", load_in_4bit:
     tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
     if tokenizer.pad_token is None:
         tokenizer.pad_token = tokenizer.eos_token or tokenizer.unk_token
-    return Backbone(model, tokenizer, kind)
+    return Backbone(model, tokenizer, kind, quantized=load_in_4bit)

@@ -1,0 +1,122 @@
+"""Prefect flows of the ``align`` and ``evaluate`` stages."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+
+from pipeline.alignment.checkpoint import build_qa_model, load_qa_model
+from pipeline.alignment.data import Example, QAInputs
+from pipeline.alignment.inference import score_records
+from pipeline.alignment.model import GraphQAModel
+from pipeline.alignment.training import EpochStats, TrainSettings, train
+from pipeline.config import AlignParams
+from pipeline.encoders.store import load_vectors
+from pipeline.encoders.vocabulary import Dictionary
+from pipeline.errors import ConfigError
+from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.graphs.store import read_graphs
+from pipeline.orchestration import get_run_logger, quote, results, run_inline, stage_flow, stage_task
+
+
+def graphs_by_id(graph_dirs: list[str]) -> dict[str, KnowledgeGraph]:
+    return {g.graph_id: g for d in graph_dirs for g in read_graphs(d)}
+
+
+def read_records(path: str | Path) -> list[dict]:
+    try:
+        records = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"{path}: cannot read QA records ({e}); run the qa stage") from None
+    return records
+
+
+@dataclass
+class AlignResult:
+    model: GraphQAModel
+    dictionary: Dictionary
+    semantic: torch.Tensor
+    curve: list[EpochStats]
+    examples: int                  # trained on
+    outside_budget: int            # pairs dropped: an answer entity outside the question's tokens
+    mean_context: float
+    trainable_parameters: int
+    seconds: float
+
+
+@stage_task(task_run_name="ground-questions")
+def ground_task(inputs: QAInputs, records: list[dict], graphs: dict[str, KnowledgeGraph]) -> list[Example]:
+    missing = sorted({r["graph_id"] for r in records} - set(graphs))
+    if missing:
+        raise ConfigError(f"QA records name unknown graphs, e.g. {missing[:3]}; rerun the split and qa stages")
+    return [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"]) for r in records]
+
+
+@stage_task(task_run_name="train")
+def train_task(model: GraphQAModel, examples: list[Example], inputs: QAInputs, graphs: dict[str, KnowledgeGraph],
+               settings: TrainSettings) -> list[EpochStats]:
+    logger = get_run_logger()
+    return train(model, examples, inputs, graphs, settings, log=logger.info)
+
+
+@stage_flow("align")
+def align_flow(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
+               params: AlignParams, seed: int) -> AlignResult:
+    """Alignment tuning on the training QA pairs (their graphs: training subgraphs)."""
+    logger = get_run_logger()
+    start = time.perf_counter()
+    dictionary = Dictionary.load(f"{semantic_dir}/dictionary.json")
+    names, semantic, _ = load_vectors(f"{semantic_dir}/vectors.safetensors")
+    if names != dictionary.names:
+        raise ConfigError(f"{semantic_dir}: vectors do not match the dictionary; rerun the text_encoder stage")
+    graphs = graphs_by_id(graph_dirs)
+    records = read_records(train_path)[:params.train_pairs]
+    torch.manual_seed(seed)
+    model, inputs = build_qa_model(params, dictionary, semantic, graph_encoder_dir)
+    (grounded,) = results([ground_task.submit(quote(inputs), quote(records), quote(graphs))])
+    examples = [e for e in grounded if e.targets is not None]
+    trainable = sum(p.numel() for n, p in model.named_parameters() if not n.startswith("backbone."))
+    logger.info("%s mode, %s decoder: %d pairs, %d with every answer entity in the context, %d trainable "
+                "parameters", params.mode, params.decoder, len(grounded), len(examples), trainable)
+    settings = TrainSettings(params.epochs, params.batch_size, params.lr, params.weight_decay, params.warmup_fraction,
+                             params.grad_clip, params.penalty_lambda, params.penalty_k, params.penalty_max_ratio, seed)
+    (curve,) = results([train_task.submit(quote(model), quote(examples), quote(inputs), quote(graphs), settings)])
+    return AlignResult(model.cpu(), dictionary, semantic, curve, len(examples), len(grounded) - len(examples),
+                       sum(e.context_length for e in grounded) / max(1, len(grounded)), trainable,
+                       time.perf_counter() - start)
+
+
+@dataclass
+class EvaluationResult:
+    predictions: dict[str, list[dict]]     # test set name -> predictions
+    metrics: dict[str, dict]
+
+
+@stage_task(task_run_name="score-{name}")
+def score_task(name: str, model_dir: str, records: list[dict], graphs: dict[str, KnowledgeGraph],
+               device: str) -> tuple[list[dict], dict]:
+    logger = get_run_logger()
+    engine = load_qa_model(model_dir, device)
+    predictions, metrics = score_records(engine, records, graphs, log=lambda m: logger.info("%s: %s", name, m))
+    logger.info("%s: accuracy %s, nLCS %s, wJaccard %s, %.1f context tokens, %.4f s a question", name,
+                metrics["accuracy"], metrics["nlcs"], metrics["wjaccard"], metrics["context_tokens"],
+                metrics["seconds_per_question"])
+    return predictions, metrics
+
+
+@stage_flow("evaluate")
+def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str], device: str) -> EvaluationResult:
+    """Score each QA file (held-out products, random graphs) one question at a time."""
+    graphs = graphs_by_id(graph_dirs)
+    out = EvaluationResult({}, {})
+    # one set at a time, in this thread: each uses every core, and the timings must not
+    # share the CPU with a worker pool (measured: 0.10 s a question in a worker thread,
+    # 0.06 s in the main thread, same model)
+    for name, path in qa_files.items():
+        scored = run_inline(score_task, name, model_dir, quote(read_records(path)), quote(graphs), device)
+        out.predictions[name], out.metrics[name] = scored
+    return out

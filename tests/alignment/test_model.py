@@ -1,0 +1,112 @@
+"""The graph QA model end to end on tiny backbones: training, freezing, decoding, checkpoints."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import torch
+
+from pipeline.alignment.checkpoint import build_qa_model, load_qa_model, save_qa_model
+from pipeline.alignment.inference import QAEngine, score_records
+from pipeline.alignment.training import TrainSettings, train
+from pipeline.config import load_params
+from pipeline.encoders.checkpoint import save_graph_encoder
+from pipeline.encoders.flows import build_model as build_link_predictor
+from pipeline.errors import ConfigError
+from tests.alignment.conftest import MINILM, align_params
+
+
+def settings(p, seed=0) -> TrainSettings:
+    return TrainSettings(p.epochs, p.batch_size, p.lr, p.weight_decay, p.warmup_fraction, p.grad_clip,
+                         p.penalty_lambda, p.penalty_k, p.penalty_max_ratio, seed)
+
+
+def trained(p, tiny_qa, graph_encoder_dir=None):
+    graph, dictionary, semantic, records = tiny_qa
+    torch.manual_seed(0)
+    model, inputs = build_qa_model(p, dictionary, semantic, graph_encoder_dir)
+    examples = [inputs.example(graph, r["input"], r["answer_entities"]) for r in records]
+    assert all(e.targets is not None for e in examples)
+    before = {k: v.clone() for k, v in model.backbone.state_dict().items()}
+    curve = train(model, examples, inputs, {graph.graph_id: graph}, settings(p))
+    return model, inputs, before, curve
+
+
+def test_training_overfits_20_examples_and_leaves_the_backbone_unchanged(tiny_qa):
+    # the packaged MiniLM (the default backbone): a random tiny encoder reads questions too poorly
+    graph, _, _, records = tiny_qa
+    model, inputs, before, curve = trained(align_params(MINILM, epochs=30), tiny_qa)
+    assert curve[-1].loss < 0.1 * curve[0].loss
+    after = model.backbone.state_dict()
+    assert all(torch.equal(before[k], after[k]) for k in before)
+    assert not any(k.startswith("backbone.") for k in model.trainable_state())
+    _, metrics = score_records(QAEngine(model, inputs), records, {graph.graph_id: graph})
+    assert metrics["accuracy"] >= 0.95 and (metrics["nlcs"] is None or metrics["nlcs"] >= 0.9)
+    assert metrics["context_tokens"] <= 125
+
+
+def test_pointer_answers_only_graph_entities_untrained(tiny_bert_dir, tiny_qa):
+    graph, dictionary, semantic, records = tiny_qa
+    torch.manual_seed(1)
+    model, inputs = build_qa_model(align_params(tiny_bert_dir), dictionary, semantic)
+    engine = QAEngine(model, inputs)
+    for r in records:
+        answer = engine.answer(graph, r["input"])
+        assert set(answer.entities) <= set(graph.entities)
+        assert len(answer.entities) == len(set(answer.entities))
+        assert answer.prediction == ", ".join(answer.entities)
+
+
+def test_checkpoint_round_trip_gives_the_same_answers(tiny_bert_dir, tiny_qa, tmp_path):
+    graph, dictionary, semantic, records = tiny_qa
+    p = align_params(tiny_bert_dir, epochs=3)
+    model, inputs, _, _ = trained(p, tiny_qa)
+    text = load_params().text_encoder
+    save_qa_model(tmp_path / "qa", model, p, text, dictionary, semantic)
+    loaded = load_qa_model(tmp_path / "qa")
+    original = QAEngine(model, inputs)
+    assert [loaded.answer(graph, r["input"]).prediction for r in records] == \
+           [original.answer(graph, r["input"]).prediction for r in records]
+
+
+def test_loading_a_missing_model_is_a_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match="not a trained QA model"):
+        load_qa_model(tmp_path / "nothing")
+
+
+def test_paper_mode_uses_the_self_supervised_encoder(tiny_bert_dir, tiny_qa, tmp_path):
+    graph, dictionary, semantic, records = tiny_qa
+    gp = dataclasses.replace(load_params().graph_encoder, init_dim=8, embed_dim=12)
+    save_graph_encoder(build_link_predictor(gp, gp.composition, dictionary.names, semantic), tmp_path / "ge")
+    p = align_params(tiny_bert_dir, mode="paper", epochs=2)
+    model, inputs, _, curve = trained(p, tiny_qa, tmp_path / "ge")
+    assert model.gcn is None and model.projector.structural.net[0].in_features == 12
+    save_qa_model(tmp_path / "qa", model, p, load_params().text_encoder, dictionary, semantic,
+                  graph_encoder_dir=tmp_path / "ge")
+    answer = load_qa_model(tmp_path / "qa").answer(graph, records[0]["input"])
+    assert set(answer.entities) <= set(graph.entities)
+
+
+def test_generate_decoder_with_a_tiny_llama(tiny_llama_dir, tiny_qa, tmp_path):
+    graph, dictionary, semantic, records = tiny_qa
+    p = align_params(tiny_llama_dir, decoder="generate", backbone={"kind": "causal"}, epochs=30, lr=1e-2,
+                     max_answer_tokens=24)
+    model, inputs, before, curve = trained(p, tiny_qa)
+    assert curve[-1].loss < curve[0].loss
+    assert all(torch.equal(before[k], v) for k, v in model.backbone.state_dict().items())
+    constrained = QAEngine(model, inputs, p.max_answer_tokens, constrain=True)
+    free = QAEngine(model, inputs, p.max_answer_tokens, constrain=False)
+    for r in records[:6]:
+        answer = constrained.answer(graph, r["input"])
+        assert answer.entities and set(answer.entities) <= set(graph.entities)
+        assert isinstance(free.answer(graph, r["input"]).prediction, str)
+    save_qa_model(tmp_path / "qa", model, p, load_params().text_encoder, dictionary, semantic)
+    assert load_qa_model(tmp_path / "qa").answer(graph, records[0]["input"]).prediction == \
+        constrained.answer(graph, records[0]["input"]).prediction
+
+
+def test_generate_needs_a_causal_backbone(tiny_bert_dir, tiny_qa):
+    _, dictionary, semantic, _ = tiny_qa
+    with pytest.raises(ConfigError, match="causal"):
+        build_qa_model(align_params(tiny_bert_dir, decoder="generate"), dictionary, semantic)
