@@ -117,3 +117,63 @@ stages:
       - reports/graph_encoder_loss.csv:
           x: epoch
           cache: false
+
+  align:
+    cmd: python stages/align.py
+    deps:
+      - stages/align.py
+      - pipeline/alignment
+      - pipeline/encoders
+      - pipeline/graphs
+      - pipeline/qa/mentions.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - pipeline/metrics.py
+      - data/qa/train.json
+      - data/graphs
+      - data/subgraphs
+      - data/random_graphs
+      - data/embeddings/semantic
+      - models/graph_encoder
+    params:
+      - seed
+      - align
+      - text_encoder
+    outs:
+      - models/qa
+    metrics:
+      - reports/align.json:
+          cache: false
+    plots:
+      - reports/align_curve.csv:
+          x: epoch
+          y: loss
+          cache: false
+
+  evaluate:
+    cmd: python stages/evaluate.py
+    deps:
+      - stages/evaluate.py
+      - pipeline/alignment
+      - pipeline/encoders
+      - pipeline/graphs
+      - pipeline/qa/mentions.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - pipeline/metrics.py
+      - models/qa
+      - data/qa/test.json
+      - data/qa/random.json
+      - data/graphs
+      - data/random_graphs
+    params:
+      - align.device
+    outs:
+      - reports/predictions
+    metrics:
+      - reports/qa_metrics.json:
+          cache: false

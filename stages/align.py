@@ -1,0 +1,35 @@
+"""DVC stage `align`: alignment tuning on data/qa/train.json -> models/qa/, reports/align.json
+and the training curve reports/align_curve.csv."""
+
+from pipeline.alignment.checkpoint import save_qa_model
+from pipeline.alignment.flows import align_flow
+from pipeline.config import load_params
+from pipeline.io import atomic_write_json, atomic_write_text
+from pipeline.orchestration import run_stage
+
+GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
+
+
+def main() -> None:
+    params = load_params()
+    p = params.align
+    result = align_flow("data/qa/train.json", GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p,
+                        params.seed)
+    save_qa_model("models/qa", result.model, p, params.text_encoder, result.dictionary, result.semantic,
+                  graph_encoder_dir="models/graph_encoder", seed=params.seed)
+    rows = ["epoch,loss,ce,penalty,choice_accuracy,seconds"]
+    rows += [f"{s.epoch},{s.loss:.6f},{s.ce:.6f},{s.penalty:.6f},{s.accuracy:.4f},{s.seconds:.1f}" for s in result.curve]
+    atomic_write_text("reports/align_curve.csv", "\n".join(rows) + "\n")
+    last = result.curve[-1]
+    atomic_write_json("reports/align.json", {
+        "mode": p.mode, "decoder": p.decoder, "backbone": p.backbone.model_path,
+        "train_pairs": result.examples, "outside_context_budget": result.outside_budget,
+        "mean_context_tokens": round(result.mean_context, 2),
+        "trainable_parameters": result.trainable_parameters,
+        "final_loss": round(last.loss, 5), "final_choice_accuracy": round(last.accuracy, 4),
+        "seconds": round(result.seconds, 1),
+    })
+
+
+if __name__ == "__main__":
+    run_stage(main)
