@@ -2,6 +2,7 @@
 
   assemmate validate PATH...     check assembly documents (files or directories)
   assemmate profile NAME         print the `-S` overrides of a profile for `dvc exp run`
+  assemmate ask --graph G ...    answer questions about an assembly graph with the trained model
 """
 
 from __future__ import annotations
@@ -74,6 +75,39 @@ def cmd_profile(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ask(args: argparse.Namespace) -> int:
+    from pipeline.alignment.checkpoint import load_qa_model
+    from pipeline.graphs.graph import KnowledgeGraph
+    from pipeline.io import atomic_write_json
+    from pipeline.metrics import accuracy, nlcs, weighted_jaccard
+    from pipeline.qa.files import read_questions
+
+    if bool(args.questions) == bool(args.question):
+        raise ConfigError("give either a question or --questions QA.json (with --out PRED.json)")
+    if args.questions and not args.out:
+        raise ConfigError("--questions needs --out PRED.json")
+    graph = KnowledgeGraph.load(args.graph)
+    items = read_questions(args.questions) if args.questions else [{"input": args.question, "output": None}]
+    engine = load_qa_model(args.model, args.device)
+    engine.prepare(graph)
+    predictions = []
+    for item in items:
+        answer = engine.answer(graph, item["input"])
+        predictions.append({"input": item["input"], "prediction": answer.prediction, "output": item["output"],
+                            "seconds": round(answer.seconds, 5)})
+    if args.question:
+        print(predictions[0]["prediction"])
+        return 0
+    atomic_write_json(args.out, predictions)
+    gold = [p for p in predictions if p["output"] is not None]
+    print(f"{len(predictions)} answers -> {args.out}")
+    if gold:
+        mean = lambda f: sum(f(p["prediction"], p["output"]) for p in gold) / len(gold)  # noqa: E731
+        print(f"Acc {mean(accuracy):.4f}  nLCS {mean(nlcs):.4f}  wJaccard {mean(weighted_jaccard):.4f}  "
+              f"({len(gold)} with gold answers; every question counts in all three)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="assemmate", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -91,6 +125,21 @@ def build_parser() -> argparse.ArgumentParser:
                                    "`dvc exp run $(assemmate profile paper)` runs the paper-scale profile.")
     p.add_argument("name", help="profile name (a file profiles/NAME.yaml)")
     p.set_defaults(func=cmd_profile)
+
+    p = sub.add_parser("ask", help="answer questions about a graph with the trained QA model",
+                       description="Answer questions about an assembly graph (interchange JSON, DESIGN.md) with "
+                                   "the trained model. One question as an argument prints its answer; "
+                                   "--questions QA.json answers a list of {\"input\", \"output\"?} and writes "
+                                   "[{\"input\", \"prediction\", \"output\", \"seconds\"}] to --out, printing "
+                                   "Acc, nLCS and wJaccard when gold answers are given.")
+    p.add_argument("question", nargs="?", help="one question to answer")
+    p.add_argument("--graph", required=True, metavar="GRAPH.json", help="the graph (may be new: embedded inductively)")
+    p.add_argument("--questions", metavar="QA.json", help="a QA file of questions")
+    p.add_argument("--out", metavar="PRED.json", help="where to write the predictions (with --questions)")
+    p.add_argument("--model", default="models/qa", metavar="DIR",
+                   help="trained model directory (default: models/qa, from the last `dvc repro`)")
+    p.add_argument("--device", default=None, help="cpu or cuda (default: the device it was trained on)")
+    p.set_defaults(func=cmd_ask)
     return parser
 
 
