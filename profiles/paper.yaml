@@ -7,3 +7,16 @@ qa.train_pairs: 22000
 qa.random_questions_per_graph: null
 graph_encoder.embed_dim: 768
 graph_encoder.epochs: 60
+# Graph QA on the paper's backbone: a local LLaMA-3-8B (4-bit, CUDA) decoding free text.
+# Put the weights (a Hugging Face directory with config.json) at models/llama-3-8b or name
+# another local path; nothing is downloaded. Add -S align.mode=paper for the paper's
+# question-agnostic graph tokens.
+align.backbone.model_path: models/llama-3-8b
+align.backbone.kind: causal
+align.backbone.load_in_4bit: true
+align.decoder: generate
+align.projector_activation: softmax
+align.device: cuda
+align.batch_size: 4
+align.lr: 0.0001
+align.epochs: 3
