@@ -73,6 +73,29 @@ def test_repro_from_clean_clone_reproduces_lock_and_is_idempotent(clone):
     assert "pairs" in metrics and "graspable_per_family" in metrics and "link_prediction" in metrics
 
 
+def test_align_and_evaluate_then_ask(clone):
+    """A short alignment run (few pairs, one epoch) through evaluate, then `assemmate ask`
+    with the trained model on a graph written by hand."""
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    params["align"].update(train_pairs=64, epochs=1)
+    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    run(["dvc", "repro", "evaluate"], clone)
+    metrics = yaml.safe_load((clone / "reports" / "qa_metrics.json").read_text())
+    for name in ("test", "random"):
+        m = metrics[name]
+        assert {"accuracy", "nlcs", "wjaccard", "context_tokens", "seconds_per_question",
+                "accuracy_by_category"} <= set(m)
+        assert m["context_tokens"] <= 125 and m["questions"] > 0
+    predictions = yaml.safe_load((clone / "reports" / "predictions" / "test.json").read_text())
+    assert {"input", "prediction", "output", "seconds"} <= set(predictions[0])
+    graph = clone / "docs" / "examples" / "HW01S.json"      # written by hand, new part names
+    proc = run([str(Path(sys.executable).parent / "assemmate"), "ask", "--graph", str(graph),
+                "What does HW01S_Operation2_1 act on?"], clone)
+    answer = proc.stdout.strip()     # a one-epoch model need not be right, but names only graph entities
+    entities = {e for t in yaml.safe_load(graph.read_text())["triples"] for e in (t[0], t[2])}
+    assert not answer or set(answer.split(", ")) <= entities
+
+
 def test_bad_document_fails_without_partial_output(clone):
     before = (clone / "data" / "graphs" / "CV01S.json").read_bytes()
     bad = clone / "data" / "documents" / "ZZ01S.md"
