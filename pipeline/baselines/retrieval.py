@@ -23,6 +23,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from pipeline.alignment.context import hop_distances
+from pipeline.baselines.prompts import triple_text
+from pipeline.graphs import schema
 from pipeline.graphs.graph import KnowledgeGraph
 
 _FAR = 1_000
@@ -60,8 +62,6 @@ def retrieve(candidates: list[str], names: list[set[str]], graph: KnowledgeGraph
 
 def triple_candidates(graph: KnowledgeGraph) -> tuple[list[str], list[set[str]]]:
     """The graph's triples as retrieval candidates (text, named entities)."""
-    from pipeline.baselines.prompts import triple_text
-
     return [triple_text(t) for t in graph.triples], [{t[0], t[2]} for t in graph.triples]
 
 
@@ -70,8 +70,6 @@ def document_chunks(text: str, graph: KnowledgeGraph) -> tuple[list[str], list[s
     with their section heading ("## Step 2 — Fit the seat | 2.1 | insert | ..."), with the
     graph entities each chunk names: by name or id (case-insensitive), plus the step of a
     "Step N" section and the operation of an "| i.j |" row."""
-    from pipeline.graphs import schema
-
     forms = {e: {e.lower(), schema.id_to_name(e).lower()} for e in graph.entities}
     chunks, names, heading, step = [], [], "", None
     for line in text.splitlines():
