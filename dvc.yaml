@@ -177,3 +177,123 @@ stages:
     metrics:
       - reports/qa_metrics.json:
           cache: false
+
+  # The paper's comparison (reports/comparison.md): text-knowledge baselines and ablations of
+  # our model, trained on the comparison budget and scored on the same question sample.
+  baseline:
+    foreach: [text_triple, text_triple_lora, document, document_lora]
+    do:
+      cmd: python stages/baseline.py ${item}
+      deps:
+        - stages/baseline.py
+        - pipeline/baselines
+        - pipeline/alignment
+        - pipeline/encoders
+        - pipeline/graphs
+        - pipeline/qa/mentions.py
+        - pipeline/qa/sampling.py
+        - pipeline/orchestration.py
+        - pipeline/config.py
+        - pipeline/io.py
+        - pipeline/errors.py
+        - pipeline/metrics.py
+        - data/documents
+        - data/qa/train.json
+        - data/qa/test.json
+        - data/qa/random.json
+        - data/graphs
+        - data/subgraphs
+        - data/random_graphs
+      params:
+        - seed
+        - align
+        - comparison.train_pairs
+        - comparison.epochs
+        - comparison.test_questions
+        - comparison.random_questions
+        - comparison.retrieval_tokens
+        - comparison.lora
+      outs:
+        - reports/comparison/baselines/${item}
+      metrics:
+        - reports/comparison/baselines/${item}.json:
+            cache: false
+
+  ablate:
+    foreach: ${comparison.ablations}     # one stage a variant: ablate@full, ablate@no_gcn, ...
+    do:
+      cmd: python stages/ablate.py ${key}
+      deps:
+        - stages/ablate.py
+        - pipeline/alignment
+        - pipeline/encoders
+        - pipeline/graphs
+        - pipeline/qa/mentions.py
+        - pipeline/qa/sampling.py
+        - pipeline/orchestration.py
+        - pipeline/config.py
+        - pipeline/io.py
+        - pipeline/errors.py
+        - pipeline/metrics.py
+        - data/qa/train.json
+        - data/qa/test.json
+        - data/qa/random.json
+        - data/graphs
+        - data/subgraphs
+        - data/random_graphs
+        - data/embeddings/semantic
+        - models/graph_encoder
+      params:
+        - seed
+        - align
+        - comparison.train_pairs
+        - comparison.epochs
+        - comparison.test_questions
+        - comparison.random_questions
+        - comparison.ablations.${key}
+      outs:
+        - reports/comparison/ablations/${key}
+      metrics:
+        - reports/comparison/ablations/${key}.json:
+            cache: false
+
+  compare:
+    cmd: python stages/compare.py
+    deps:
+      - stages/compare.py
+      - pipeline/reporting
+      - pipeline/alignment/inference.py
+      - pipeline/qa/sampling.py
+      - pipeline/config.py
+      - data/qa/test.json
+      - data/qa/random.json
+      - reports/align.json
+      - reports/predictions
+      - reports/comparison/baselines/text_triple.json
+      - reports/comparison/baselines/text_triple_lora.json
+      - reports/comparison/baselines/document.json
+      - reports/comparison/baselines/document_lora.json
+      - reports/comparison/ablations/full.json
+      - reports/comparison/ablations/no_gcn.json
+      - reports/comparison/ablations/no_relation.json
+      - reports/comparison/ablations/no_entity.json
+      - reports/comparison/ablations/softmax.json
+    params:
+      - seed
+      - align.backbone
+      - align.decoder
+      - align.epochs
+      - comparison.test_questions
+      - comparison.random_questions
+      - comparison.ablations
+    outs:
+      - reports/comparison.md:
+          cache: false
+    metrics:
+      - reports/comparison.json:
+          cache: false
+    plots:
+      - reports/comparison/plots/scores.png:
+          cache: false
+      - reports/comparison/plots/latency.png:
+          cache: false

@@ -85,3 +85,24 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
   penalty_k: 10
   penalty_max_ratio: 0.1
   device: cpu                # cpu | cuda
+  ablation: none             # none (ours) | no_gcn (semantic rows only) | no_relation (no relation tokens)
+                             # | no_entity (no entity tokens in the context; the pointer still ranks them)
+
+comparison:                  # the paper's Table 2 on our data (stages baseline@*, ablate@*, compare)
+  # every baseline and ablation run trains with align's optimiser settings on this smaller budget
+  # (the main model: align.train_pairs / align.epochs); the ablation `full` is ours on the same budget
+  train_pairs: 1200          # first N pairs of data/qa/train.json
+  epochs: 1
+  test_questions: 400        # held-out questions scored (seeded sample, same for every method; null: all)
+  random_questions: 400      # random-graph questions scored (seeded sample; null: all); no document exists for them
+  retrieval_tokens: 256      # text baselines: tokens of triples / document lines in the prompt (paper: the whole text)
+  lora:                      # the +LoRA baselines' adapters (peft) on the backbone's attention
+    r: 8
+    alpha: 16
+    target_modules: [query, value]   # BERT names; LLaMA: [q_proj, v_proj]
+  ablations:                 # name -> align overrides (the rest of align as above)
+    full: {}
+    no_gcn: {ablation: no_gcn}
+    no_relation: {ablation: no_relation}
+    no_entity: {ablation: no_entity}
+    softmax: {projector_activation: softmax}

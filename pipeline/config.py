@@ -123,6 +123,25 @@ class AlignParams:
     penalty_k: int
     penalty_max_ratio: float
     device: str
+    ablation: str = "none"            # none | no_gcn | no_relation | no_entity (see pipeline.alignment.model)
+
+
+@dataclass(frozen=True)
+class LoraParams:
+    r: int
+    alpha: int
+    target_modules: list[str]
+
+
+@dataclass(frozen=True)
+class ComparisonParams:
+    train_pairs: int
+    epochs: int
+    test_questions: int | None
+    random_questions: int | None
+    retrieval_tokens: int
+    lora: LoraParams
+    ablations: dict[str, dict]
 
 
 @dataclass(frozen=True)
@@ -134,6 +153,7 @@ class Params:
     text_encoder: TextEncoderParams
     graph_encoder: GraphEncoderParams
     align: AlignParams
+    comparison: ComparisonParams
     extra: dict[str, Any] = field(default_factory=dict)  # sections of later stages
 
 
@@ -187,6 +207,16 @@ CHECKS: dict[tuple[str, str], tuple[Any, str]] = {
     ("align", "penalty_k"): (lambda v: v >= 1, ">= 1"),
     ("align", "penalty_max_ratio"): (lambda v: v >= 0, ">= 0"),
     ("align", "device"): (lambda v: _device_ok(v), "cpu, or cuda[:N] on a machine with CUDA"),
+    ("align", "ablation"): (lambda v: v in ("none", "no_gcn", "no_relation", "no_entity"),
+                            "none, no_gcn, no_relation or no_entity"),
+    ("comparison", "train_pairs"): (lambda v: v >= 1, ">= 1"),
+    ("comparison", "epochs"): (lambda v: v >= 1, ">= 1"),
+    ("comparison", "test_questions"): (lambda v: v is None or v >= 1, "null or >= 1"),
+    ("comparison", "random_questions"): (lambda v: v is None or v >= 1, "null or >= 1"),
+    ("comparison", "retrieval_tokens"): (lambda v: v >= 16, ">= 16"),
+    ("comparison", "ablations"): (lambda v: all(isinstance(o, dict) for o in v.values()),
+                                  "a mapping of name -> align overrides"),
+    ("lora", "r"): (lambda v: v >= 1, ">= 1"),
     ("backbone", "kind"): (lambda v: v in ("encoder", "causal"), "encoder or causal"),
     ("gcn", "composition"): (lambda v: v in ("sub", "mult", "corr"), "sub, mult or corr"),
     ("gcn", "layers"): (lambda v: v >= 0, ">= 0"),
@@ -246,6 +276,12 @@ def _value(hint: Any, value: Any, where: str) -> Any:
     if hint in (int, float, str, bool) and (not isinstance(value, hint) or (hint is int and isinstance(value, bool))):
         raise ConfigError(f"params: '{where}' must be {hint.__name__}, got {value!r}")
     return value
+
+
+def checked_section(cls: type[T], data: dict[str, Any], where: str) -> T:
+    """A params section built from a mapping with the load-time type and range checks;
+    ``where`` names it in errors and ends with the section's key (e.g. ``...align``)."""
+    return _coerce(cls, data, where)
 
 
 def load_params(path: str | Path = PARAMS_FILE) -> Params:

@@ -9,7 +9,9 @@ that a bad document fails the pipeline with a located message and no partial out
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -94,6 +96,35 @@ def test_align_and_evaluate_then_ask(clone):
     answer = proc.stdout.strip()     # a one-epoch model need not be right, but names only graph entities
     entities = {e for t in yaml.safe_load(graph.read_text())["triples"] for e in (t[0], t[2])}
     assert not answer or set(answer.split(", ")) <= entities
+
+
+def test_comparison_stages_write_the_report(clone):
+    """Baselines, ablations and the report on a tiny budget: every method gets figures,
+    `dvc metrics show` lists them, and the markdown's plots exist."""
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    params["align"].update(train_pairs=64, epochs=1)
+    params["comparison"].update(train_pairs=24, test_questions=16, random_questions=16)
+    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    run(["dvc", "repro", "compare"], clone)
+    report = json.loads((clone / "reports" / "comparison.json").read_text())
+    assert set(report["methods"]) == {"ours", "ours_budget", "text_triple", "text_triple_lora", "document",
+                                      "document_lora"}
+    assert set(report["ablations"]) == set(params["comparison"]["ablations"])
+    for name, m in report["methods"].items():
+        assert m["test"]["questions"] == 16 and m["test"]["context_tokens"] > 0, name
+    assert report["methods"]["text_triple"]["test"]["context_tokens"] > report["methods"]["ours"]["test"][
+        "context_tokens"]
+    assert report["methods"]["document"]["random"] is None             # no document for a random graph
+    assert set(report["random_by_level"]["ours"]) == {"step", "operation"}
+    assert report["ablations"]["no_relation"]["test"]["context_tokens"] < report["ablations"]["full"]["test"][
+        "context_tokens"]
+    markdown = (clone / "reports" / "comparison.md").read_text()
+    for png in re.findall(r"\]\(([^)]+\.png)\)", markdown):
+        assert (clone / "reports" / png).read_bytes()[:4] == b"\x89PNG"
+    shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
+    files = {f for rev in shown.values() for f in rev.get("data", {})}
+    assert {"reports/comparison.json", "reports/comparison/baselines/document_lora.json",
+            "reports/comparison/ablations/no_entity.json"} <= files
 
 
 def test_bad_document_fails_without_partial_output(clone):

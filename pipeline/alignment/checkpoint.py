@@ -42,7 +42,7 @@ def model_config(p: AlignParams, semantic_dim: int, structural_dim: int) -> Mode
     gcn = ({"init_dim": p.gcn.init_dim, "embed_dim": p.gcn.embed_dim, "num_layers": p.gcn.layers,
             "composition": p.gcn.composition, "dropout": p.gcn.dropout} if p.mode == "anchored" else {})
     return ModelConfig(p.mode, p.decoder, semantic_dim, p.gcn.embed_dim if p.mode == "anchored" else structural_dim,
-                       p.projector_activation, gcn, p.max_answer_entities)
+                       p.projector_activation, gcn, p.max_answer_entities, p.ablation)
 
 
 def open_backbone(p: BackboneParams, device: str) -> Backbone:
@@ -52,7 +52,7 @@ def open_backbone(p: BackboneParams, device: str) -> Backbone:
 def make_inputs(model: GraphQAModel, p: AlignParams, dictionary: Dictionary, semantic: VectorLookup,
                 structural: StructuralSource | None) -> QAInputs:
     return QAInputs(model.backbone.tokenizer, model.layout, dictionary, semantic, p.context_tokens,
-                    p.max_graph_tokens, p.fuzzy_cutoff, structural)
+                    p.max_graph_tokens, p.fuzzy_cutoff, structural, p.ablation)
 
 
 def paper_structural_source(graph_encoder_dir: str | Path, dictionary: Dictionary,

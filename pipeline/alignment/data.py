@@ -92,8 +92,9 @@ class QAInputs:
 
     def __init__(self, tokenizer, layout: PromptLayout, dictionary: Dictionary, semantic: VectorLookup,
                  context_tokens: int, max_graph_tokens: int, fuzzy_cutoff: float,
-                 structural: StructuralSource | None = None):
+                 structural: StructuralSource | None = None, ablation: str = "none"):
         self.tokenizer, self.layout, self.dictionary, self.semantic = tokenizer, layout, dictionary, semantic
+        self.ablation = ablation          # no_relation / no_entity take those tokens out of the context
         self.context_tokens, self.max_graph_tokens, self.fuzzy_cutoff = context_tokens, max_graph_tokens, fuzzy_cutoff
         self.structural = structural
         self.extra_semantic: dict[str, torch.Tensor] = {}       # vectors of names outside the dictionary
@@ -112,11 +113,18 @@ class QAInputs:
         text = self.layout.text_ids(self.tokenizer, question)
         budget = self.layout.graph_budget(self.context_tokens, len(text), self.max_graph_tokens)
         tokens = select_graph_tokens(graph, anchors, self.dictionary, budget)
+        if self.ablation == "no_relation":       # the same entities, without the relation rows
+            tokens = [n for n in tokens if n in graph.entity_types]
         index = {n: i for i, n in enumerate(tokens)}
         answer = list(answer or [])
         targets = [index[a] for a in answer] if all(a in index for a in answer) else None
+        in_context = sum(self.in_context(graph, n) for n in tokens)
         return Example(graph.graph_id, question, anchors, tokens, text, answer, targets,
-                       self.layout.length(len(tokens), len(text)))
+                       self.layout.length(in_context, len(text)))
+
+    def in_context(self, graph: KnowledgeGraph, token: str) -> bool:
+        """Whether the backbone reads ``token`` (under no_entity, entities are candidates only)."""
+        return not (self.ablation == "no_entity" and token in graph.entity_types)
 
     # ---- batches -----------------------------------------------------------------------
     def _semantic_rows(self, names: list[str]) -> torch.Tensor:
@@ -140,6 +148,9 @@ class QAInputs:
         batch = Batch(text_ids=[torch.tensor(e.text_ids, dtype=torch.long) for e in examples],
                       token_counts=[len(e.tokens) for e in examples], semantic=torch.cat(semantic),
                       token_rows=torch.zeros(0, dtype=torch.long), entity_mask=entity_mask)
+        if self.ablation == "no_entity":
+            batch.in_context = torch.tensor([self.in_context(graphs[e.graph_id], n) for e in examples for n in e.tokens],
+                                            dtype=torch.bool)
         if self.structural is None:
             self._anchored_graphs(batch, examples, graphs)
         else:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -11,15 +12,16 @@ import torch
 
 from pipeline.alignment.checkpoint import build_qa_model, load_qa_model
 from pipeline.alignment.data import Example, QAInputs
-from pipeline.alignment.inference import score_records
+from pipeline.alignment.inference import QAEngine, score_records
 from pipeline.alignment.model import GraphQAModel
 from pipeline.alignment.training import EpochStats, TrainSettings, train
-from pipeline.config import AlignParams
+from pipeline.config import AlignParams, checked_section
 from pipeline.encoders.store import load_vectors
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.errors import ConfigError
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.store import read_graphs
+from pipeline.qa.sampling import comparison_sample
 from pipeline.orchestration import get_run_logger, quote, results, run_inline, stage_flow, stage_task
 
 
@@ -46,6 +48,7 @@ class AlignResult:
     mean_context: float
     trainable_parameters: int
     seconds: float
+    inputs: QAInputs               # how the model sees a question (for scoring it right away)
 
 
 @stage_task(task_run_name="ground-questions")
@@ -67,6 +70,12 @@ def train_task(model: GraphQAModel, examples: list[Example], inputs: QAInputs, g
 def align_flow(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
                params: AlignParams, seed: int) -> AlignResult:
     """Alignment tuning on the training QA pairs (their graphs: training subgraphs)."""
+    return fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed)
+
+
+def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
+                 params: AlignParams, seed: int) -> AlignResult:
+    """Build and train a QA model (inside a flow: grounding and training run as its tasks)."""
     logger = get_run_logger()
     start = time.perf_counter()
     dictionary = Dictionary.load(f"{semantic_dir}/dictionary.json")
@@ -87,7 +96,7 @@ def align_flow(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_
     (curve,) = results([train_task.submit(quote(model), quote(examples), quote(inputs), quote(graphs), settings)])
     return AlignResult(model.cpu(), dictionary, semantic, curve, len(examples), len(grounded) - len(examples),
                        sum(e.context_length for e in grounded) / max(1, len(grounded)), trainable,
-                       time.perf_counter() - start)
+                       time.perf_counter() - start, inputs)
 
 
 @dataclass
@@ -99,8 +108,19 @@ class EvaluationResult:
 @stage_task(task_run_name="score-{name}")
 def score_task(name: str, model_dir: str, records: list[dict], graphs: dict[str, KnowledgeGraph],
                device: str) -> tuple[list[dict], dict]:
+    return score_engine(name, load_qa_model(model_dir, device), records, graphs)
+
+
+@stage_task(task_run_name="score-{name}")
+def score_engine_task(name: str, engine, records: list[dict], graphs: dict[str, KnowledgeGraph]
+                      ) -> tuple[list[dict], dict]:
+    """Score a ready engine (a :class:`QAEngine` or a text baseline's)."""
+    return score_engine(name, engine, records, graphs)
+
+
+def score_engine(name: str, engine, records: list[dict], graphs: dict[str, KnowledgeGraph]
+                 ) -> tuple[list[dict], dict]:
     logger = get_run_logger()
-    engine = load_qa_model(model_dir, device)
     predictions, metrics = score_records(engine, records, graphs, log=lambda m: logger.info("%s: %s", name, m))
     logger.info("%s: accuracy %s, nLCS %s, wJaccard %s, %.1f context tokens, %.4f s a question", name,
                 metrics["accuracy"], metrics["nlcs"], metrics["wjaccard"], metrics["context_tokens"],
@@ -119,4 +139,39 @@ def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str
     for name, path in qa_files.items():
         scored = run_inline(score_task, name, model_dir, quote(read_records(path)), quote(graphs), device)
         out.predictions[name], out.metrics[name] = scored
+    return out
+
+
+@dataclass
+class AblationResult:
+    params: AlignParams                    # the variant's align params
+    fit: AlignResult
+    predictions: dict[str, list[dict]]     # set name -> predictions on the comparison sample
+    metrics: dict[str, dict]
+
+
+def ablation_params(align: AlignParams, overrides: dict, train_pairs: int, epochs: int,
+                    name: str = "variant") -> AlignParams:
+    """``align`` with a variant's overrides (top-level align keys), on the comparison's
+    training budget, checked like params.yaml itself."""
+    data = {**dataclasses.asdict(align), **overrides, "train_pairs": train_pairs, "epochs": epochs}
+    return checked_section(AlignParams, data, f"comparison.ablations.{name}.align")
+
+
+@stage_flow("ablate")
+def ablation_flow(name: str, train_path: str, qa_files: dict[str, str], sample_sizes: dict[str, int | None],
+                  graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str, params: AlignParams,
+                  seed: int) -> AblationResult:
+    """Train one variant of our model (``params``: see :func:`ablation_params`) and score it
+    on the comparison sample of each QA file (:func:`pipeline.qa.sampling.comparison_sample`)."""
+    fit = fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed)
+    graphs = graphs_by_id(graph_dirs)
+    model, inputs = fit.model.to(params.device), fit.inputs
+    engine = QAEngine(model, inputs, params.max_answer_tokens, params.constrain_generation)
+    out = AblationResult(params, fit, {}, {})
+    for set_name, path in qa_files.items():
+        records = read_records(path)
+        chosen = [records[i] for i in comparison_sample(records, sample_sizes[set_name], seed, set_name)]
+        out.predictions[set_name], out.metrics[set_name] = run_inline(
+            score_engine_task, f"{name}-{set_name}", quote(engine), quote(chosen), quote(graphs))
     return out

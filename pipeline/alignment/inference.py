@@ -89,7 +89,8 @@ def score_records(engine: QAEngine, records: list[dict], graphs: Mapping[str, Kn
         a = engine.answer(graphs[r["graph_id"]], r["input"])
         predictions.append({"input": r["input"], "prediction": a.prediction, "output": r["output"],
                             "seconds": round(a.seconds, 5), "graph_id": r["graph_id"], "kind": r.get("kind"),
-                            "category": r.get("category"), "context_length": a.context_length,
+                            "category": r.get("category"), "level": r.get("level"),
+                            "context_length": a.context_length,
                             "correct": accuracy(a.prediction, r["output"])})
         if (i + 1) % 500 == 0:
             log(f"{i + 1}/{len(records)} answered")
@@ -97,7 +98,16 @@ def score_records(engine: QAEngine, records: list[dict], graphs: Mapping[str, Kn
 
 
 def summarise(predictions: list[dict]) -> dict:
-    """Metrics of a predictions list (see :func:`score_records`)."""
+    """Metrics of a predictions list (see :func:`score_records`); random graphs' predictions
+    (with a ``level``) are also scored per level under ``by_level``."""
+    out = _metrics(predictions)
+    levels = sorted({p["level"] for p in predictions if p.get("level")})
+    if levels:
+        out["by_level"] = {lvl: _metrics([p for p in predictions if p.get("level") == lvl]) for lvl in levels}
+    return out
+
+
+def _metrics(predictions: list[dict]) -> dict:
     single = [p for p in predictions if p.get("kind") != "multi"]
     multi = [p for p in predictions if p.get("kind") == "multi"]
     by_category: dict[str, list[bool]] = defaultdict(list)

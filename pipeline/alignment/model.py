@@ -23,6 +23,13 @@ and the decoder reads h:
 
 Only the GCN (anchored), the projectors, ``<kg_start>``/``<kg_end>`` and the pointer are
 trained; :meth:`trainable_state` is what a checkpoint stores.
+
+Ablations (``ModelConfig.ablation``, the paper's Table 3):
+
+    no_gcn        S = 0: the semantic rows alone carry the graph (no GCN is built)
+    no_relation   the relation tokens leave the context (:class:`~pipeline.alignment.data.QAInputs`)
+    no_entity     the entity tokens leave the context; the pointer still ranks the same
+                  candidates, by their E_G rows alone (keys without the backbone's view)
 """
 
 from __future__ import annotations
@@ -47,6 +54,7 @@ ANCHOR_FEATURES = 2 * NUM_RELATIONS + 1     # see pipeline.alignment.data.anchor
 ORDER_FREQUENCIES = 8                        # sinusoid frequencies of a process position
 STRUCTURE_FEATURES = len(ENTITY_TYPES) + 1 + 2 * ORDER_FREQUENCIES   # see data.structure_features
 DECODERS = ("pointer", "generate")
+ABLATIONS = ("none", "no_gcn", "no_relation", "no_entity")
 
 
 @dataclass
@@ -58,8 +66,11 @@ class ModelConfig:
     projector_activation: str         # softmax | none
     gcn: dict = field(default_factory=dict)   # CompGCNEncoder kwargs (anchored)
     max_answer_entities: int = 32
+    ablation: str = "none"            # one of ABLATIONS
 
     def __post_init__(self) -> None:
+        if self.ablation not in ABLATIONS:
+            raise ConfigError(f"align.ablation must be one of {ABLATIONS}, got {self.ablation!r}")
         if self.mode not in MODES:
             raise ConfigError(f"align.mode must be one of {MODES}, got {self.mode!r}")
         if self.decoder not in DECODERS:
@@ -83,6 +94,7 @@ class Batch:
     semantic: Tensor                  # [sum m_i, d_t]
     token_rows: Tensor                # [sum m_i]
     entity_mask: Tensor               # [B, M] True where a token is an entity (pointer choices)
+    in_context: Tensor | None = None  # [sum m_i] False: the token is a pointer candidate only (no_entity)
     node_features: Tensor | None = None   # anchored: [N, d_t + STRUCTURE_FEATURES + ANCHOR_FEATURES]
     edge_index: Tensor | None = None      # anchored: [2, E]
     edge_type: Tensor | None = None       # anchored: [E]
@@ -102,6 +114,7 @@ class Encoded:
     hidden: Tensor              # [B, L, H] its last hidden states
     logits: Tensor | None       # [B, L, V] next-token logits (causal backbones)
     prompt_end: list[int]       # index of each question's last prompt position
+    graph: list[Tensor]         # B x [m_i, H] each question's E_G (all its graph tokens, in context or not)
 
 
 class GraphQAModel(nn.Module):
@@ -113,7 +126,7 @@ class GraphQAModel(nn.Module):
         hidden = backbone.hidden_size
         self.gcn = (CompGCNEncoder(config.semantic_dim + STRUCTURE_FEATURES + ANCHOR_FEATURES, NUM_RELATIONS,
                                    **config.gcn)
-                    if config.mode == "anchored" else None)
+                    if config.mode == "anchored" and config.ablation != "no_gcn" else None)
         self.projector = GraphTokenProjector(config.structural_dim, config.semantic_dim, hidden,
                                              config.projector_activation)
         scale = backbone.model.get_input_embeddings().weight.std().item()   # the backbone's embedding scale
@@ -134,26 +147,39 @@ class GraphQAModel(nn.Module):
     # ---- forward ---------------------------------------------------------------------
     def graph_token_embeddings(self, batch: Batch) -> Tensor:
         """E_G of every question, concatenated: [sum m_i, H]."""
-        if self.gcn is not None:
-            ent, rel = self.gcn(batch.node_features, batch.edge_index, batch.edge_type)   # [N, d], [2R, d]
-            table = torch.cat([ent, rel[:NUM_RELATIONS]])
+        if self.config.ablation == "no_gcn":
+            rows = batch.semantic.new_zeros(batch.semantic.shape[0], self.config.structural_dim)
         else:
-            table = batch.structural
-        return self.projector(table[batch.token_rows], batch.semantic)
+            if self.gcn is not None:
+                ent, rel = self.gcn(batch.node_features, batch.edge_index, batch.edge_type)   # [N, d], [2R, d]
+                table = torch.cat([ent, rel[:NUM_RELATIONS]])
+            else:
+                table = batch.structural
+            rows = table[batch.token_rows]
+        return self.projector(rows, batch.semantic)
 
-    def prompt_sequences(self, batch: Batch, with_answers: bool = False) -> tuple[list[Tensor], list[int]]:
+    def context_masks(self, batch: Batch) -> list[Tensor]:
+        """Per question, which of its graph tokens the backbone reads: B x [m_i] bool."""
+        if batch.in_context is None:
+            return [torch.ones(m, dtype=torch.bool, device=self.device) for m in batch.token_counts]
+        return list(batch.in_context.to(self.device).split(batch.token_counts))
+
+    def prompt_sequences(self, batch: Batch, with_answers: bool = False,
+                         graph: list[Tensor] | None = None) -> tuple[list[Tensor], list[int]]:
         """Each question's input embeddings [L_i, H] and the index of its last prompt position
-        (the answer's tokens follow it when ``with_answers``). Graph token j of a question
-        sits at position ``len(prefix) + 1 + j``."""
-        graph = self.graph_token_embeddings(batch).split(batch.token_counts)
+        (the answer's tokens follow it when ``with_answers``). The k-th graph token in the
+        context sits at position ``len(prefix) + 1 + k``. ``graph``: the questions' E_G
+        (B x [m_i, H]) when already computed."""
+        graph = graph if graph is not None else list(self.graph_token_embeddings(batch).split(batch.token_counts))
         embed = self.backbone.embed
         device = self.device
         prefix = torch.tensor(self.layout.prefix, dtype=torch.long, device=device)
         suffix = torch.tensor(self.layout.suffix, dtype=torch.long, device=device)
         sequences, prompt_end = [], []
-        for b, tokens in enumerate(graph):
+        for b, (tokens, keep) in enumerate(zip(graph, self.context_masks(batch))):
             text = torch.cat([batch.text_ids[b].to(device), suffix])
-            parts = [embed(prefix[None])[0], self.kg_start[None], tokens, self.kg_end[None], embed(text[None])[0]]
+            parts = [embed(prefix[None])[0], self.kg_start[None], tokens[keep], self.kg_end[None],
+                     embed(text[None])[0]]
             prompt_end.append(sum(p.shape[0] for p in parts) - 1)
             if with_answers:
                 parts.append(embed(batch.answer_ids[b][None].to(device))[0])
@@ -162,27 +188,31 @@ class GraphQAModel(nn.Module):
 
     def encode(self, batch: Batch, with_answers: bool = False) -> Encoded:
         """Run the backbone on the padded prompts."""
-        sequences, prompt_end = self.prompt_sequences(batch, with_answers)
+        graph = list(self.graph_token_embeddings(batch).split(batch.token_counts))
+        sequences, prompt_end = self.prompt_sequences(batch, with_answers, graph)
         lengths = torch.tensor([s.shape[0] for s in sequences], device=self.device)
         inputs = pad_sequence(sequences, batch_first=True)                              # [B, L, H]
         mask = (torch.arange(inputs.shape[1], device=self.device)[None] < lengths[:, None]).long()
         out = self.backbone(inputs, mask)
-        return Encoded(inputs, out.hidden, out.logits, prompt_end)
+        return Encoded(inputs, out.hidden, out.logits, prompt_end, graph)
 
     def pointer_inputs(self, batch: Batch, encoded: Encoded) -> tuple[Tensor, Tensor, Tensor]:
         """(keys [B, M, H], mask [B, M], query [B, H]) of the pointer decoder.
 
-        A key is the backbone's output at a graph token plus that token's input E_G (a
-        residual path: what the graph encoder says of an entity reaches the pointer
-        directly, what the backbone read in the question is added to it). The query is the
-        mean of the backbone's outputs over the text (task and question) positions.
+        A key is a graph token's E_G plus, when the token is in the context, the backbone's
+        output at it (a residual path: what the graph encoder says of an entity reaches the
+        pointer directly, what the backbone read in the question is added to it). The query
+        is the mean of the backbone's outputs over the text (task and question) positions.
         """
         start = len(self.layout.prefix) + 1
-        width = batch.entity_mask.shape[1]
-        keys = encoded.hidden[:, start:start + width] + encoded.inputs[:, start:start + width]
-        text = torch.zeros(encoded.hidden.shape[:2], device=encoded.hidden.device)       # [B, L]
-        for b, (m, ids) in enumerate(zip(batch.token_counts, batch.text_ids)):
+        keys, text = [], torch.zeros(encoded.hidden.shape[:2], device=encoded.hidden.device)   # text: [B, L]
+        for b, (graph, keep, ids) in enumerate(zip(encoded.graph, self.context_masks(batch), batch.text_ids)):
+            m = int(keep.sum())
+            seen = torch.zeros_like(graph)                                               # [m_i, H]
+            seen[keep] = encoded.hidden[b, start:start + m]
+            keys.append(graph + seen)
             text[b, start + m + 1:start + m + 1 + len(ids)] = 1.0 / len(ids)
+        keys = pad_sequence(keys, batch_first=True)                                     # [B, M, H]
         query = torch.einsum("bl,blh->bh", text, encoded.hidden)
         return keys, batch.entity_mask, query
 

@@ -11,6 +11,7 @@ import random
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Protocol
 
 import torch
 from transformers import get_cosine_schedule_with_warmup
@@ -45,8 +46,16 @@ class EpochStats:
     seconds: float
 
 
-def trainable_parameters(model: GraphQAModel) -> list[torch.nn.Parameter]:
-    return [p for name, p in model.named_parameters() if p.requires_grad and not name.startswith("backbone.")]
+class Collator(Protocol):
+    """What :func:`train` needs of a model's inputs (:class:`QAInputs`, or a text baseline's)."""
+
+    def collate(self, examples: list, graphs: Mapping[str, KnowledgeGraph], decoder: str,
+                with_targets: bool = True): ...
+
+
+def trainable_parameters(model: torch.nn.Module) -> list[torch.nn.Parameter]:
+    """Everything that requires grad: never the frozen backbone's own weights (LoRA adapters may)."""
+    return [p for p in model.parameters() if p.requires_grad]
 
 
 def length_bucketed_batches(examples: list[Example], batch_size: int, rng: random.Random,
@@ -67,9 +76,14 @@ def length_bucketed_batches(examples: list[Example], batch_size: int, rng: rando
     return batches
 
 
-def train(model: GraphQAModel, examples: list[Example], inputs: QAInputs, graphs: Mapping[str, KnowledgeGraph],
-          settings: TrainSettings, log: Callable[[str], None] = lambda s: None) -> list[EpochStats]:
-    """Train in place on ``examples`` (those whose answer lies in their tokens)."""
+def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs: QAInputs | Collator,
+          graphs: Mapping[str, KnowledgeGraph], settings: TrainSettings,
+          log: Callable[[str], None] = lambda s: None) -> list[EpochStats]:
+    """Train in place on ``examples`` (those whose answer lies in their context).
+
+    ``model`` is a :class:`GraphQAModel` or any module with its ``forward(batch) -> (logits,
+    targets)``, ``config.decoder`` and ``device`` (the text baselines' model).
+    """
     rng = random.Random(settings.seed)
     params = trainable_parameters(model)
     optimizer = torch.optim.AdamW(params, lr=settings.lr, weight_decay=settings.weight_decay)

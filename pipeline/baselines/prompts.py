@@ -3,25 +3,41 @@
   text triple  ``Knowledge: (h, r, t); (h, r, t); ... # Task: ... # Question {question}``
   document     ``Document: {chunk} ... {chunk} # Task: ... # Question {question}``
 
-Entity ids are written as they are (``CV01S_Operation1_1``, ``Spring_Seat``), so an
-answer can be copied from the context. The knowledge is what a retriever
-(:mod:`pipeline.baselines.retrieval`) chose to fit the backbone's context.
+The knowledge is what a retriever (:mod:`pipeline.baselines.retrieval`) chose to fit the
+context, in source order. A :class:`Prompt` keeps the chunks' entity mentions, shifted to
+prompt offsets, and where the task text starts (the pointer's query reads from there on).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from pipeline.alignment.context import TASK
-from pipeline.graphs.graph import Triple
+from pipeline.baselines.knowledge import Chunk, Mention
+
+HEADERS = {"text_triple": ("Knowledge: ", "; "), "document": ("Document: ", " ")}   # method -> (header, separator)
 
 
-def triple_text(triple: Triple) -> str:
-    h, r, t = triple
-    return f"({h}, {r}, {t})"
+@dataclass(frozen=True)
+class Prompt:
+    text: str
+    mentions: tuple[Mention, ...]    # prompt character spans of entity mentions
+    task_start: int                  # offset of "# Task: ..."
 
 
-def text_triple_prompt(triples: list[Triple], question: str) -> str:
-    return "Knowledge: " + "; ".join(triple_text(t) for t in triples) + " " + TASK + question
+def knowledge_prompt(source: str, chunks: list[Chunk], question: str) -> Prompt:
+    """The prompt of ``source`` (text_triple | document) over ``chunks``."""
+    header, separator = HEADERS[source]
+    text, mentions = header, []
+    for i, chunk in enumerate(chunks):
+        if i:
+            text += separator
+        mentions += [(len(text) + s, len(text) + e, entity) for s, e, entity in chunk.mentions]
+        text += chunk.text
+    text += " "
+    return Prompt(text + TASK + question, tuple(mentions), len(text))
 
 
-def document_prompt(chunks: list[str], question: str) -> str:
-    return "Document: " + " ".join(chunks) + " " + TASK + question
+def overhead(source: str, question: str) -> str:
+    """The prompt's text apart from its knowledge (to count what the knowledge may use)."""
+    return knowledge_prompt(source, [], question).text

@@ -1,0 +1,95 @@
+"""Prefect flow of the ``baseline`` stage: train and score one text-knowledge baseline."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+
+from pipeline.alignment.checkpoint import open_backbone
+from pipeline.alignment.flows import graphs_by_id, ground_task, read_records, score_engine_task, train_task
+from pipeline.alignment.training import EpochStats, TrainSettings
+from pipeline.baselines.data import TextInputs, TextQAEngine
+from pipeline.baselines.model import TextModelConfig, TextQAModel
+from pipeline.config import AlignParams, ComparisonParams
+from pipeline.errors import ConfigError
+from pipeline.orchestration import get_run_logger, quote, results, run_inline, stage_flow
+from pipeline.qa.sampling import comparison_sample
+
+
+@dataclass
+class BaselineResult:
+    config: TextModelConfig
+    curve: list[EpochStats]               # empty when nothing is trainable
+    train_pairs: int                      # grounded training pairs
+    trained_on: int                       # of them, with every answer entity mentioned in the prompt
+    trainable_parameters: int
+    window: int                           # the backbone's context window
+    predictions: dict[str, list[dict]]    # set name -> predictions on the comparison sample
+    metrics: dict[str, dict]              # set name -> metrics, truncation and answer-in-context rates
+    skipped: dict[str, str]               # set name -> why it was not scored
+    seconds: float
+
+
+def read_documents(documents_dir: str | Path) -> dict[str, str]:
+    """Product id -> process sheet text (``<PRODUCT>.md``)."""
+    paths = sorted(Path(documents_dir).glob("*.md"))
+    if not paths:
+        raise ConfigError(f"{documents_dir}: no process sheets (*.md)")
+    return {p.stem: p.read_text(encoding="utf-8") for p in paths}
+
+
+def context_window(model: TextQAModel) -> int:
+    return int(getattr(model.backbone.model.config, "max_position_embeddings", 512))
+
+
+@stage_flow("baseline")
+def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_dirs: list[str], documents_dir: str,
+                  align: AlignParams, comparison: ComparisonParams, seed: int) -> BaselineResult:
+    """Train one baseline (align's backbone, decoder and optimiser; the comparison's budget)
+    and score it on each QA file's comparison sample."""
+    logger = get_run_logger()
+    start = time.perf_counter()
+    graphs = graphs_by_id(graph_dirs)
+    torch.manual_seed(seed)
+    config = TextModelConfig(method, align.decoder, align.max_answer_entities, comparison.lora.r,
+                             comparison.lora.alpha, tuple(comparison.lora.target_modules))
+    model = TextQAModel(config, open_backbone(align.backbone, align.device)).to(align.device)
+    window = context_window(model)
+    inputs = TextInputs(model.backbone.tokenizer, model.layout, config.source, comparison.retrieval_tokens, window,
+                        align.fuzzy_cutoff, read_documents(documents_dir) if config.source == "document" else None)
+    records = read_records(train_path)[:comparison.train_pairs]
+    (grounded,) = results([ground_task.submit(quote(inputs), quote(records), quote(graphs))])
+    examples = [e for e in grounded if e.targets is not None]
+    trainable = model.trainable_count()
+    logger.info("%s (%s decoder): %d pairs, %d with every answer entity in the prompt, %d trainable parameters",
+                method, config.decoder, len(grounded), len(examples), trainable)
+    curve: list[EpochStats] = []
+    if trainable:
+        settings = TrainSettings(comparison.epochs, align.batch_size, align.lr, align.weight_decay,
+                                 align.warmup_fraction, align.grad_clip, align.penalty_lambda, align.penalty_k,
+                                 align.penalty_max_ratio, seed)
+        (curve,) = results([train_task.submit(quote(model), quote(examples), quote(inputs), quote(graphs),
+                                              settings)])
+    else:
+        logger.info("%s: nothing to train (a frozen backbone that generates): answering in context", method)
+    engine = TextQAEngine(model.eval(), inputs, align.max_answer_tokens, align.constrain_generation)
+    out = BaselineResult(config, curve, len(grounded), len(examples), trainable, window, {}, {}, {}, 0.0)
+    sizes = {"test": comparison.test_questions, "random": comparison.random_questions}
+    for name, path in qa_files.items():
+        all_records = read_records(path)
+        chosen = [all_records[i] for i in comparison_sample(all_records, sizes[name], seed, name)]
+        if config.source == "document" and any(graphs[r["graph_id"]].product not in inputs.documents for r in chosen):
+            out.skipped[name] = "no process sheet exists for these graphs (random graphs have no document)"
+            logger.info("%s: %s not scored: %s", method, name, out.skipped[name])
+            continue
+        seen = [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"]) for r in chosen]
+        predictions, metrics = run_inline(score_engine_task, f"{method}-{name}", quote(engine), quote(chosen),
+                                          quote(graphs))
+        metrics["truncation_rate"] = round(sum(e.truncated for e in seen) / max(1, len(seen)), 4)
+        metrics["answer_in_context_rate"] = round(sum(e.targets is not None for e in seen) / max(1, len(seen)), 4)
+        out.predictions[name], out.metrics[name] = predictions, metrics
+    out.seconds = time.perf_counter() - start
+    return out

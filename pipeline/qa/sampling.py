@@ -1,0 +1,30 @@
+"""The question sample every method of the comparison is scored on.
+
+Per group (a random graph's ``level``; one group for the held-out products) an equal share
+of ``n``; within a group up to half multi-hop questions, the rest single-hop, drawn with a
+seeded RNG. Acc is scored on single-hop and nLCS / wJaccard on multi-hop questions only, so
+the over-sampled multi-hop share does not bias either figure; it makes nLCS less noisy.
+"""
+
+from __future__ import annotations
+
+import random
+
+
+def comparison_sample(records: list[dict], n: int | None, seed: int, name: str) -> list[int]:
+    """Indices (ascending) of the ``n`` records scored (all when ``n`` is None or too large)."""
+    if n is None or n >= len(records):
+        return list(range(len(records)))
+    rng = random.Random(f"{seed}/comparison/{name}")
+    groups: dict[object, list[int]] = {}
+    for i, r in enumerate(records):
+        groups.setdefault(r.get("level"), []).append(i)
+    chosen: list[int] = []
+    for g, (_, members) in enumerate(sorted(groups.items(), key=lambda kv: str(kv[0]))):
+        quota = n // len(groups) + (1 if g < n % len(groups) else 0)
+        multi = [i for i in members if records[i].get("kind") == "multi"]
+        single = [i for i in members if records[i].get("kind") != "multi"]
+        take_multi = min(len(multi), quota // 2)
+        take_single = min(len(single), quota - take_multi)
+        chosen += rng.sample(multi, take_multi) + rng.sample(single, take_single)
+    return sorted(chosen)

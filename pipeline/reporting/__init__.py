@@ -1,0 +1,1 @@
+"""Reports assembled from the stages' metrics: the paper-style comparison tables and plots."""

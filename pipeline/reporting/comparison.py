@@ -1,0 +1,167 @@
+"""The comparison report: the paper's Table 2 layout, the ablations and the random graphs.
+
+Every figure comes from the stages' own metrics files; this module only arranges them.
+Scores are fractions in the JSON and percentages (one decimal) in the markdown, beside the
+paper's numbers (DESIGN.md, "Paper numbers"), which are for reference: the paper used
+LLaMA-3-8B on a GPU and its own data.
+
+Rows of the main table (held-out products, the comparison sample of questions):
+
+    ours                 the `align` model (align.train_pairs x align.epochs)
+    ours_budget          the same model trained on the baselines' budget (ablation `full`)
+    text_triple ...      the text baselines (comparison.train_pairs x comparison.epochs)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+SCORES = ("accuracy", "nlcs", "wjaccard")
+METHOD_LABELS = {
+    "ours": "AssemMate (ours)", "ours_budget": "AssemMate (ours), baselines' budget",
+    "text_triple": "Text Triple", "text_triple_lora": "Text Triple + LoRA",
+    "document": "Document", "document_lora": "Document + LoRA",
+}
+ABLATION_LABELS = {"full": "full model", "no_gcn": "w/o GCN", "no_relation": "w/o relation",
+                   "no_entity": "w/o entity", "softmax": "softmax projector output"}
+TEXT_BASELINES = ("text_triple", "text_triple_lora", "document", "document_lora")
+
+# DESIGN.md, "Paper numbers": context tokens, seconds a question, Acc, nLCS, wJaccard (%)
+PAPER: dict[str, dict[str, float | None]] = {
+    "ours": {"context_tokens": 125, "seconds_per_question": 0.48, "accuracy": 82.1, "nlcs": 66.7, "wjaccard": 65.3},
+    "text_triple": {"context_tokens": 3510, "seconds_per_question": 1.50, "accuracy": 75.7, "nlcs": 45.7,
+                    "wjaccard": 43.4},
+    "text_triple_lora": {"context_tokens": 3510, "seconds_per_question": 1.51, "accuracy": 78.4, "nlcs": 47.0,
+                         "wjaccard": 45.2},
+    "document": {"context_tokens": 764, "seconds_per_question": 0.85, "accuracy": 50.0, "nlcs": 46.3,
+                 "wjaccard": 43.4},
+    "document_lora": {"context_tokens": 764, "seconds_per_question": 0.83, "accuracy": 75.8, "nlcs": 53.6,
+                      "wjaccard": 53.8},
+}
+PAPER_ABLATIONS: dict[str, dict[str, float | None]] = {
+    "full": PAPER["ours"],
+    "no_gcn": {"accuracy": 78.9, "nlcs": 56.0, "wjaccard": 53.6},
+    "no_relation": {"accuracy": 18.4, "nlcs": 1.8, "wjaccard": 1.3},
+    "no_entity": {"accuracy": 21.1, "nlcs": None, "wjaccard": None},
+}
+PAPER_RANDOM = {"accuracy": 75.9, "nlcs": 56.9, "wjaccard": 55.6}     # both levels together
+ROW_FIELDS = ("questions", "single_hop", "multi_hop", *SCORES, "multi_hop_exact", "context_tokens",
+              "seconds_per_question", "truncation_rate", "answer_in_context_rate")
+
+
+def row(metrics: dict | None) -> dict | None:
+    """The report's fields of one method's metrics on one question set."""
+    if metrics is None:
+        return None
+    return {k: metrics.get(k) for k in ROW_FIELDS if metrics.get(k) is not None}
+
+
+def random_levels(metrics: dict | None) -> dict[str, dict] | None:
+    if metrics is None:
+        return None
+    return {level: {k: m.get(k) for k in (*SCORES, "questions")} for level, m in metrics.get("by_level", {}).items()}
+
+
+def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict], ablations: dict[str, dict],
+                     provenance: dict) -> dict[str, Any]:
+    """The report's JSON.
+
+    ``ours``: set name -> metrics of the align model on the comparison sample;
+    ``ours_training``: its train pairs and epochs; ``baselines``/``ablations``: the
+    ``baseline@*`` / ``ablate@*`` stages' JSON by method / variant name.
+    """
+    methods: dict[str, dict] = {"ours": {"training": ours_training, "test": row(ours.get("test")),
+                                         "random": row(ours.get("random"))}}
+    random: dict[str, Any] = {"ours": random_levels(ours.get("random"))}
+    if "full" in ablations:
+        a = ablations["full"]
+        methods["ours_budget"] = {"training": {"pairs": a["train_pairs"], "epochs": a["epochs"]},
+                                  "test": row(a.get("test")), "random": row(a.get("random"))}
+        random["ours_budget"] = random_levels(a.get("random"))
+    for name in TEXT_BASELINES:
+        if name in baselines:
+            b = baselines[name]
+            methods[name] = {"training": {"pairs": b["trained_on"], "epochs": b["epochs"],
+                                          "trainable_parameters": b["trainable_parameters"]},
+                             "retrieval_tokens": b["retrieval_tokens"], "context_window": b["context_window"],
+                             "test": row(b.get("test")), "random": row(b.get("random")),
+                             "not_scored": b.get("not_scored", {})}
+            random[name] = random_levels(b.get("random"))
+    ablation_rows = {name: {"overrides": a["overrides"], "test": row(a.get("test")), "random": row(a.get("random"))}
+                     for name, a in ablations.items()}
+    text_nlcs = {n: methods[n]["test"]["nlcs"] for n in TEXT_BASELINES
+                 if n in methods and methods[n]["test"] and methods[n]["test"].get("nlcs") is not None}
+    best = max(text_nlcs, key=text_nlcs.get) if text_nlcs else None
+    margins = {}
+    for key in ("ours", "ours_budget"):
+        test = methods.get(key, {}).get("test") or {}
+        if best is not None and test.get("nlcs") is not None:
+            margins[key] = round(100 * (test["nlcs"] - text_nlcs[best]), 1)
+    return {"provenance": provenance, "methods": methods, "ablations": ablation_rows, "random_by_level": random,
+            "best_text_baseline": best, "nlcs_margin_points": margins,
+            "paper": {"methods": PAPER, "ablations": PAPER_ABLATIONS, "random": PAPER_RANDOM}}
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f}"
+
+
+def _num(x: float | None, digits: int = 1) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def _paper(p: dict | None, key: str) -> str:
+    value = (p or {}).get(key)
+    return "–" if value is None else (f"{value:.2f}" if key == "seconds_per_question" else f"{value:g}")
+
+
+def render_markdown(report: dict, plots: dict[str, str]) -> str:
+    """The report as markdown; ``plots``: name -> path relative to the markdown file."""
+    prov = report["provenance"]
+    lines = ["# Comparison: graph tokens vs. knowledge as text", "",
+             f"Backbone `{prov['backbone']}` ({prov['decoder']} decoder) on {prov['hardware']}; "
+             f"git `{prov['git_revision']}`, dvc.lock md5 `{prov['dvc_lock_md5']}`. "
+             "All rows: one `dvc repro` of the default profile; scores on the same seeded question sample "
+             f"({prov['sample']}). Paper numbers (LLaMA-3-8B, GPU, its own data) in brackets, for reference.", "",
+             "## Held-out products (the paper's Table 2)", "",
+             "| method | training | in-context length | s / question | Acc | nLCS | wJaccard | truncated | "
+             "answer in context |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for key, m in report["methods"].items():
+        t, p = m["test"] or {}, report["paper"]["methods"].get(key)
+        training = f"{m['training']['pairs']} pairs x {m['training']['epochs']} ep"
+        lines.append(
+            f"| {METHOD_LABELS[key]} | {training} | {_num(t.get('context_tokens'))} [{_paper(p, 'context_tokens')}] | "
+            f"{_num(t.get('seconds_per_question'), 3)} [{_paper(p, 'seconds_per_question')}] | "
+            f"{_pct(t.get('accuracy'))} [{_paper(p, 'accuracy')}] | {_pct(t.get('nlcs'))} [{_paper(p, 'nlcs')}] | "
+            f"{_pct(t.get('wjaccard'))} [{_paper(p, 'wjaccard')}] | {_pct(t.get('truncation_rate'))} | "
+            f"{_pct(t.get('answer_in_context_rate'))} |")
+    best = report["best_text_baseline"]
+    if best:
+        margins = ", ".join(f"{METHOD_LABELS[k]} {v:+.1f}" for k, v in report["nlcs_margin_points"].items())
+        lines += ["", f"Multi-hop nLCS over the best text baseline ({METHOD_LABELS[best]}), in points: {margins}."]
+    lines += ["", "Truncated: share of questions whose retrieved knowledge left something out; answer in "
+              "context: share whose every answer entity is in the prompt (the text baselines' pointer "
+              "can only choose mentioned entities; our model's tokens are chosen by the graph-token budget).",
+              "", f"![Acc / nLCS / wJaccard per method]({plots['scores']})", "",
+              f"![Latency vs in-context length]({plots['latency']})", "",
+              "## Ablations (held-out products, baselines' budget)", "",
+              "| variant | in-context length | Acc | nLCS | wJaccard |", "|---|---|---|---|---|"]
+    for name, a in report["ablations"].items():
+        t, p = a["test"] or {}, report["paper"]["ablations"].get(name)
+        lines.append(f"| {ABLATION_LABELS.get(name, name)} | {_num(t.get('context_tokens'))} | "
+                     f"{_pct(t.get('accuracy'))} [{_paper(p, 'accuracy')}] | {_pct(t.get('nlcs'))} "
+                     f"[{_paper(p, 'nlcs')}] | {_pct(t.get('wjaccard'))} [{_paper(p, 'wjaccard')}] |")
+    lines += ["", "## Random graphs, by level", "",
+              "| method | step Acc | step nLCS | step wJaccard | operation Acc | operation nLCS | operation wJaccard |",
+              "|---|---|---|---|---|---|---|"]
+    for key, levels in report["random_by_level"].items():
+        if not levels:
+            continue
+        cells = [_pct(levels.get(lvl, {}).get(s)) for lvl in ("step", "operation") for s in SCORES]
+        lines.append(f"| {METHOD_LABELS[key]} | " + " | ".join(cells) + " |")
+    paper = report["paper"]["random"]
+    lines += ["", f"Paper, both levels together: Acc {paper['accuracy']}, nLCS {paper['nlcs']}, "
+              f"wJaccard {paper['wjaccard']}. The document baselines are not scored on random graphs: no "
+              "process sheet exists for a recombined graph.", ""]
+    return "\n".join(lines)

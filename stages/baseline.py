@@ -1,0 +1,44 @@
+"""DVC stage `baseline@METHOD`: one text-knowledge baseline (text_triple, text_triple_lora,
+document, document_lora) trained on the comparison budget and scored on the comparison
+sample -> reports/comparison/baselines/METHOD.json and its predictions in
+reports/comparison/baselines/METHOD/."""
+
+import sys
+
+from pipeline.baselines.flows import baseline_flow
+from pipeline.baselines.model import METHODS
+from pipeline.config import load_params
+from pipeline.errors import ConfigError
+from pipeline.io import atomic_directory, atomic_write_json, dumps_json
+from pipeline.orchestration import run_stage
+
+GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
+QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
+OUT = "reports/comparison/baselines"
+
+
+def main() -> None:
+    if len(sys.argv) != 2 or sys.argv[1] not in METHODS:
+        raise ConfigError(f"usage: python stages/baseline.py METHOD (one of {', '.join(METHODS)})")
+    method = sys.argv[1]
+    params = load_params()
+    c = params.comparison
+    result = baseline_flow(method, "data/qa/train.json", QA_FILES, GRAPH_DIRS, params.ingest.documents_dir,
+                           params.align, c, params.seed)
+    with atomic_directory(f"{OUT}/{method}") as tmp:
+        for name, predictions in result.predictions.items():
+            (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")
+    last = result.curve[-1] if result.curve else None
+    atomic_write_json(f"{OUT}/{method}.json", {
+        "method": method, "source": result.config.source, "lora": result.config.lora,
+        "decoder": result.config.decoder, "backbone": params.align.backbone.model_path,
+        "context_window": result.window, "retrieval_tokens": c.retrieval_tokens,
+        "train_pairs": result.train_pairs, "trained_on": result.trained_on, "epochs": c.epochs if last else 0,
+        "trainable_parameters": result.trainable_parameters,
+        "final_loss": round(last.loss, 5) if last else None, "seconds": round(result.seconds, 1),
+        **result.metrics, "not_scored": result.skipped,
+    })
+
+
+if __name__ == "__main__":
+    run_stage(main)

@@ -1,0 +1,57 @@
+"""DVC stage `compare`: the paper's comparison from the align/evaluate, baseline@* and
+ablate@* outputs -> reports/comparison.md, reports/comparison.json and the PNG plots in
+reports/comparison/plots/."""
+
+import json
+from pathlib import Path
+
+from pipeline.alignment.inference import summarise
+from pipeline.baselines.model import METHODS
+from pipeline.config import load_params
+from pipeline.errors import ConfigError
+from pipeline.io import atomic_write_json, atomic_write_text
+from pipeline.orchestration import run_stage
+from pipeline.qa.sampling import comparison_sample
+from pipeline.reporting.comparison import build_comparison, render_markdown
+from pipeline.reporting.plots import latency_vs_context, score_bars
+from pipeline.reporting.provenance import file_md5, git_revision, hardware
+
+QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
+PLOTS = {"scores": "comparison/plots/scores.png", "latency": "comparison/plots/latency.png"}   # under reports/
+
+
+def read_json(path: str | Path):
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"{path}: cannot read ({e}); run `dvc repro`") from None
+
+
+def main() -> None:
+    params = load_params()
+    c = params.comparison
+    ours, sample = {}, []
+    for name, path in QA_FILES.items():
+        records, predictions = read_json(path), read_json(f"reports/predictions/{name}.json")
+        if [p["input"] for p in predictions] != [r["input"] for r in records]:
+            raise ConfigError(f"reports/predictions/{name}.json does not match {path}; rerun `dvc repro evaluate`")
+        chosen = comparison_sample(records, getattr(c, f"{name}_questions"), params.seed, name)
+        ours[name] = summarise([predictions[i] for i in chosen])
+        multi = sum(records[i]["kind"] == "multi" for i in chosen)
+        sample.append(f"{name}: {len(chosen)} of {len(records)} questions, {multi} multi-hop")
+    align_report = read_json("reports/align.json")
+    baselines = {m: read_json(f"reports/comparison/baselines/{m}.json") for m in METHODS}
+    ablations = {n: read_json(f"reports/comparison/ablations/{n}.json") for n in c.ablations}
+    provenance = {"backbone": params.align.backbone.model_path, "decoder": params.align.decoder,
+                  "hardware": hardware(params.align.device), "git_revision": git_revision(),
+                  "dvc_lock_md5": file_md5("dvc.lock"), "sample": "; ".join(sample), "seed": params.seed}
+    report = build_comparison(ours, {"pairs": align_report["train_pairs"], "epochs": params.align.epochs},
+                              baselines, ablations, provenance)
+    score_bars(report["methods"], f"reports/{PLOTS['scores']}")
+    latency_vs_context(report["methods"], f"reports/{PLOTS['latency']}")
+    atomic_write_text("reports/comparison.md", render_markdown(report, PLOTS))
+    atomic_write_json("reports/comparison.json", report)
+
+
+if __name__ == "__main__":
+    run_stage(main)

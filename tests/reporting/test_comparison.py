@@ -1,0 +1,71 @@
+"""The comparison report arranges the stages' metrics: every method, the margin, the plots."""
+
+from __future__ import annotations
+
+from pipeline.qa.sampling import comparison_sample
+from pipeline.reporting.comparison import build_comparison, render_markdown
+from pipeline.reporting.plots import latency_vs_context, score_bars
+
+
+def metrics(acc, nlcs, ctx, seconds, levels=False, **extra):
+    m = {"questions": 10, "single_hop": 6, "multi_hop": 4, "accuracy": acc, "nlcs": nlcs, "wjaccard": nlcs,
+         "context_tokens": ctx, "seconds_per_question": seconds, **extra}
+    if levels:
+        m["by_level"] = {"step": {"accuracy": acc, "nlcs": nlcs, "wjaccard": nlcs, "questions": 5},
+                         "operation": {"accuracy": acc / 2, "nlcs": nlcs / 2, "wjaccard": nlcs / 2, "questions": 5}}
+    return m
+
+
+def baseline(name, nlcs, random=True):
+    return {"trained_on": 90, "epochs": 1, "trainable_parameters": 1000, "retrieval_tokens": 256,
+            "context_window": 512, "test": metrics(0.5, nlcs, 280, 0.15, truncation_rate=1.0,
+                                                   answer_in_context_rate=0.6),
+            **({"random": metrics(0.4, nlcs, 280, 0.15, levels=True)} if random else {}),
+            "not_scored": {} if random else {"random": "no document"}}
+
+
+def report():
+    ours = {"test": metrics(0.9, 0.8, 125, 0.05), "random": metrics(0.85, 0.7, 120, 0.04, levels=True)}
+    baselines = {"text_triple": baseline("text_triple", 0.40), "text_triple_lora": baseline("t", 0.45),
+                 "document": baseline("d", 0.55, random=False), "document_lora": baseline("d", 0.50, random=False)}
+    ablations = {name: {"overrides": {}, "train_pairs": 100, "epochs": 1, "test": metrics(0.7, nlcs, 110, 0.05),
+                        "random": metrics(0.6, nlcs, 110, 0.05, levels=True)}
+                 for name, nlcs in (("full", 0.6), ("no_gcn", 0.5), ("no_relation", 0.3))}
+    provenance = {"backbone": "minilm", "decoder": "pointer", "hardware": "2 CPU cores", "git_revision": "abc",
+                  "dvc_lock_md5": "0" * 32, "sample": "test: 10 of 20", "seed": 0}
+    return build_comparison(ours, {"pairs": 6000, "epochs": 3}, baselines, ablations, provenance)
+
+
+def test_report_has_every_method_and_the_margin_over_the_best_text_baseline():
+    r = report()
+    assert list(r["methods"]) == ["ours", "ours_budget", "text_triple", "text_triple_lora", "document",
+                                  "document_lora"]
+    assert r["best_text_baseline"] == "document"
+    assert r["nlcs_margin_points"] == {"ours": 25.0, "ours_budget": 5.0}
+    assert r["methods"]["document"]["random"] is None and r["random_by_level"]["document"] is None
+    assert r["random_by_level"]["ours"]["operation"]["nlcs"] == 0.35
+    md = render_markdown(r, {"scores": "plots/s.png", "latency": "plots/l.png"})
+    assert "| Document | 90 pairs x 1 ep | 280.0 [764] | 0.150 [0.85] | 50.0 [50] | 55.0 [46.3] |" in md
+    assert "| w/o relation | 110.0 | 70.0 [18.4] | 30.0 [1.8] | 30.0 [1.3] |" in md
+    assert "Document +25.0" not in md and "AssemMate (ours) +25.0" in md
+    assert "![Acc / nLCS / wJaccard per method](plots/s.png)" in md
+
+
+def test_plots_are_png_files(tmp_path):
+    r = report()
+    score_bars(r["methods"], tmp_path / "s.png")
+    latency_vs_context(r["methods"], tmp_path / "l.png")
+    for name in ("s.png", "l.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_comparison_sample_is_seeded_balanced_and_per_level():
+    records = [{"kind": "multi" if i % 5 == 0 else "single", "level": "step" if i % 2 else "operation"}
+               for i in range(200)]
+    a = comparison_sample(records, 40, 0, "random")
+    assert a == comparison_sample(records, 40, 0, "random") != comparison_sample(records, 40, 1, "random")
+    assert a == sorted(a) and len(a) == 40
+    for level in ("step", "operation"):
+        chosen = [records[i] for i in a if records[i]["level"] == level]
+        assert len(chosen) == 20 and sum(r["kind"] == "multi" for r in chosen) == 10
+    assert comparison_sample(records, None, 0, "x") == list(range(200))
