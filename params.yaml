@@ -91,11 +91,12 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
 comparison:                  # the paper's Table 2 on our data (stages baseline@*, ablate@*, compare)
   # every baseline and ablation run trains with align's optimiser settings on this smaller budget
   # (the main model: align.train_pairs / align.epochs); the ablation `full` is ours on the same budget
-  train_pairs: 1200          # first N pairs of data/qa/train.json
+  train_pairs: 2000          # first N pairs of data/qa/train.json
   epochs: 1
-  test_questions: 400        # held-out questions scored (seeded sample, same for every method; null: all)
-  random_questions: 400      # random-graph questions scored (seeded sample; null: all); no document exists for them
-  retrieval_tokens: 256      # text baselines: tokens of triples / document lines in the prompt (paper: the whole text)
+  test_questions: 360        # held-out questions scored (seeded, same for every method; up to half multi-hop; null: all)
+  random_questions: 300      # random-graph questions scored (seeded sample; null: all); no document exists for them
+  retrieval_tokens: 512      # text baselines: most tokens of triples / document lines in the prompt, always capped
+                             # by the backbone's window (MiniLM 512: the window is filled; paper: the whole text)
   lora:                      # the +LoRA baselines' adapters (peft) on the backbone's attention
     r: 8
     alpha: 16
