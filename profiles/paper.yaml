@@ -20,3 +20,11 @@ align.device: cuda
 align.batch_size: 4
 align.lr: 0.0001
 align.epochs: 3
+# The comparison on the paper's scale: every question, the whole text where LLaMA-3's 8k
+# window holds it, LoRA on LLaMA's attention projections.
+comparison.train_pairs: 22000
+comparison.epochs: 3
+comparison.test_questions: null
+comparison.random_questions: null
+comparison.retrieval_tokens: 8192
+comparison.lora.target_modules: [q_proj, v_proj]
