@@ -10,12 +10,14 @@ from pathlib import Path
 
 
 def git_revision() -> str:
-    """``HEAD``'s short hash, ``+dirty`` when tracked files differ from it ("unknown" outside git)."""
+    """``HEAD``'s short hash, ``+dirty`` when tracked files other than the pipeline's own
+    records (dvc.lock, reports/, which a running `dvc repro` rewrites) differ from it
+    ("unknown" outside git)."""
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                               check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":!dvc.lock", ":!reports"], capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return head + ("+dirty" if dirty else "")
