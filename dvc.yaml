@@ -263,8 +263,13 @@ stages:
       - stages/compare.py
       - pipeline/reporting
       - pipeline/alignment/inference.py
+      - pipeline/baselines/model.py
       - pipeline/qa/sampling.py
+      - pipeline/metrics.py
+      - pipeline/orchestration.py
       - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
       - data/qa/test.json
       - data/qa/random.json
       - reports/align.json
@@ -277,7 +282,7 @@ stages:
       - reports/comparison/ablations/no_gcn.json
       - reports/comparison/ablations/no_relation.json
       - reports/comparison/ablations/no_entity.json
-      - reports/comparison/ablations/softmax.json
+      - reports/comparison/ablations/softmax.json    # one line a key of comparison.ablations
     params:
       - seed
       - align.backbone

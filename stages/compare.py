@@ -44,6 +44,7 @@ def main() -> None:
     ablations = {n: read_json(f"reports/comparison/ablations/{n}.json") for n in c.ablations}
     provenance = {"backbone": params.align.backbone.model_path, "decoder": params.align.decoder,
                   "hardware": hardware(params.align.device), "git_revision": git_revision(),
+                  # the lock as the stages before this one left it (compare's own entry follows)
                   "dvc_lock_md5": file_md5("dvc.lock"), "sample": "; ".join(sample), "seed": params.seed}
     report = build_comparison(ours, {"pairs": align_report["train_pairs"], "epochs": params.align.epochs},
                               baselines, ablations, provenance)

@@ -120,7 +120,7 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
     prov = report["provenance"]
     lines = ["# Comparison: graph tokens vs. knowledge as text", "",
              f"Backbone `{prov['backbone']}` ({prov['decoder']} decoder) on {prov['hardware']}; "
-             f"git `{prov['git_revision']}`, dvc.lock md5 `{prov['dvc_lock_md5']}`. "
+             f"git `{prov['git_revision']}`, md5 of dvc.lock before this report `{prov['dvc_lock_md5']}`. "
              "All rows: one `dvc repro` of the default profile; scores on the same seeded question sample "
              f"({prov['sample']}). Paper numbers (LLaMA-3-8B, GPU, its own data) in brackets, for reference.", "",
              "## Held-out products (the paper's Table 2)", "",
