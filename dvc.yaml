@@ -180,6 +180,18 @@ stages:
 
   # The paper's comparison (reports/comparison.md): text-knowledge baselines and ablations of
   # our model, trained on the comparison budget and scored on the same question sample.
+  comparison_train:
+    cmd: python stages/comparison_train.py
+    deps:
+      - stages/comparison_train.py
+      - pipeline/qa/sampling.py
+      - data/qa/train.json
+    params:
+      - seed
+      - comparison.train_pairs
+    outs:
+      - data/comparison/train.json
+
   baseline:
     foreach: [text_triple, text_triple_lora, document, document_lora]
     do:
@@ -198,7 +210,7 @@ stages:
         - pipeline/errors.py
         - pipeline/metrics.py
         - data/documents
-        - data/qa/train.json
+        - data/comparison/train.json
         - data/qa/test.json
         - data/qa/random.json
         - data/graphs
@@ -207,7 +219,6 @@ stages:
       params:
         - seed
         - align
-        - comparison.train_pairs
         - comparison.epochs
         - comparison.test_questions
         - comparison.random_questions
@@ -235,7 +246,7 @@ stages:
         - pipeline/io.py
         - pipeline/errors.py
         - pipeline/metrics.py
-        - data/qa/train.json
+        - data/comparison/train.json
         - data/qa/test.json
         - data/qa/random.json
         - data/graphs
@@ -246,7 +257,6 @@ stages:
       params:
         - seed
         - align
-        - comparison.train_pairs
         - comparison.epochs
         - comparison.test_questions
         - comparison.random_questions

@@ -91,7 +91,7 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
 comparison:                  # the paper's Table 2 on our data (stages baseline@*, ablate@*, compare)
   # every baseline and ablation run trains with align's optimiser settings on this smaller budget
   # (the main model: align.train_pairs / align.epochs); the ablation `full` is ours on the same budget
-  train_pairs: 2000          # first N pairs of data/qa/train.json
+  train_pairs: 1200          # pairs of data/qa/train.json (seeded, each product its share: stage comparison_train)
   epochs: 1
   test_questions: 360        # held-out questions scored (seeded, same for every method; up to half multi-hop; null: all)
   random_questions: 300      # random-graph questions scored (seeded sample; null: all); no document exists for them

@@ -22,8 +22,9 @@ def main() -> None:
         raise ConfigError(f"usage: python stages/ablate.py NAME (one of {', '.join(c.ablations)} in "
                           "comparison.ablations)")
     name = sys.argv[1]
-    p = ablation_params(params.align, c.ablations[name], c.train_pairs, c.epochs, name)
-    result = ablation_flow(name, "data/qa/train.json", QA_FILES, {"test": c.test_questions,
+    # data/comparison/train.json already holds the comparison's training pairs: use them all
+    p = ablation_params(params.align, c.ablations[name], None, c.epochs, name)
+    result = ablation_flow(name, "data/comparison/train.json", QA_FILES, {"test": c.test_questions,
                                                                   "random": c.random_questions},
                            GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p, params.seed)
     with atomic_directory(f"{OUT}/{name}") as tmp:

@@ -23,7 +23,7 @@ def main() -> None:
     method = sys.argv[1]
     params = load_params()
     c = params.comparison
-    result = baseline_flow(method, "data/qa/train.json", QA_FILES, GRAPH_DIRS, params.ingest.documents_dir,
+    result = baseline_flow(method, "data/comparison/train.json", QA_FILES, GRAPH_DIRS, params.ingest.documents_dir,
                            params.align, c, params.seed)
     with atomic_directory(f"{OUT}/{method}") as tmp:
         for name, predictions in result.predictions.items():

@@ -60,7 +60,7 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
     window = context_window(model)
     inputs = TextInputs(model.backbone.tokenizer, model.layout, config.source, comparison.retrieval_tokens, window,
                         align.fuzzy_cutoff, read_documents(documents_dir) if config.source == "document" else None)
-    records = read_records(train_path)[:comparison.train_pairs]
+    records = read_records(train_path)          # the comparison's training pairs (stage comparison_train)
     (grounded,) = results([ground_task.submit(quote(inputs), quote(records), quote(graphs))])
     examples = [e for e in grounded if e.targets is not None]
     trainable = model.trainable_count()

@@ -28,3 +28,23 @@ def comparison_sample(records: list[dict], n: int | None, seed: int, name: str) 
         take_single = min(len(single), quota - take_multi)
         chosen += rng.sample(multi, take_multi) + rng.sample(single, take_single)
     return sorted(chosen)
+
+
+def training_sample(records: list[dict], n: int | None, seed: int) -> list[int]:
+    """Indices (ascending) of ``n`` training records, seeded and stratified by ``product``.
+
+    Each product keeps its share of ``n`` (largest remainders round), so a small budget
+    still covers every product and family; training files are grouped by product, so their
+    first ``n`` records would not. All records when ``n`` is None or too large.
+    """
+    if n is None or n >= len(records):
+        return list(range(len(records)))
+    rng = random.Random(f"{seed}/comparison/train")
+    groups: dict[str, list[int]] = {}
+    for i, r in enumerate(records):
+        groups.setdefault(str(r.get("product")), []).append(i)
+    exact = {p: n * len(m) / len(records) for p, m in groups.items()}
+    quota = {p: int(x) for p, x in exact.items()}
+    for p in sorted(exact, key=lambda p: (quota[p] - exact[p], p))[:n - sum(quota.values())]:
+        quota[p] += 1
+    return sorted(i for p in sorted(groups) for i in rng.sample(groups[p], quota[p]))

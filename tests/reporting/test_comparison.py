@@ -69,3 +69,15 @@ def test_comparison_sample_is_seeded_balanced_and_per_level():
         chosen = [records[i] for i in a if records[i]["level"] == level]
         assert len(chosen) == 20 and sum(r["kind"] == "multi" for r in chosen) == 10
     assert comparison_sample(records, None, 0, "x") == list(range(200))
+
+
+def test_training_sample_covers_every_product_in_proportion():
+    from pipeline.qa.sampling import training_sample
+
+    records = [{"product": p} for p, n in (("A", 600), ("B", 300), ("C", 90), ("D", 10)) for _ in range(n)]
+    chosen = training_sample(records, 100, 0)
+    counts = {p: sum(records[i]["product"] == p for i in chosen) for p in "ABCD"}
+    assert counts == {"A": 60, "B": 30, "C": 9, "D": 1}
+    assert chosen == sorted(chosen) == training_sample(records, 100, 0) != training_sample(records, 100, 1)
+    assert training_sample(records, None, 0) == list(range(1000))
+    assert len(training_sample(records, 7, 0)) == 7

@@ -1,0 +1,26 @@
+"""DVC stage `comparison_train`: the training pairs every baseline and ablation run trains
+on (comparison.train_pairs of data/qa/train.json, seeded, stratified by product) ->
+data/comparison/train.json."""
+
+import json
+from pathlib import Path
+
+from pipeline.config import load_params
+from pipeline.errors import ConfigError
+from pipeline.io import atomic_write_json
+from pipeline.orchestration import run_stage
+from pipeline.qa.sampling import training_sample
+
+
+def main() -> None:
+    params = load_params()
+    try:
+        records = json.loads(Path("data/qa/train.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"data/qa/train.json: cannot read ({e}); run the qa stage") from None
+    chosen = training_sample(records, params.comparison.train_pairs, params.seed)
+    atomic_write_json("data/comparison/train.json", [records[i] for i in chosen])
+
+
+if __name__ == "__main__":
+    run_stage(main)
