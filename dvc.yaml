@@ -312,3 +312,84 @@ stages:
           cache: false
       - reports/comparison/plots/latency.png:
           cache: false
+
+  # The vision half: procedural object models, SAPIEN stacked scenes, YOLO11-seg detector.
+  objects:
+    cmd: python stages/objects.py
+    deps:
+      - stages/objects.py
+      - pipeline/vision/catalogue.py
+      - pipeline/vision/objects.py
+      - pipeline/vision/primitives.py
+      - pipeline/vision/shapes.py
+      - pipeline/graphs
+      - pipeline/orchestration.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/graphs
+    outs:
+      - data/objects
+    metrics:
+      - reports/objects.json:
+          cache: false
+
+  scenes:
+    cmd: python stages/scenes.py
+    deps:
+      - stages/scenes.py
+      - pipeline/vision/catalogue.py
+      - pipeline/vision/dataset.py
+      - pipeline/vision/enhance.py
+      - pipeline/vision/labels.py
+      - pipeline/vision/params.py
+      - pipeline/vision/scene.py
+      - pipeline/vision/scene_flow.py
+      - pipeline/vision/shapes.py       # MATERIALS: colours and densities
+      - pipeline/vision/vulkan.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/objects
+    params:
+      - seed
+      - scenes
+    outs:
+      - data/scenes
+      - reports/scenes:
+          cache: false
+    metrics:
+      - reports/scenes.json:
+          cache: false
+
+  detector:
+    cmd: python stages/detector.py
+    deps:
+      - stages/detector.py
+      - pipeline/vision/dataset.py
+      - pipeline/vision/detector.py
+      - pipeline/vision/detector_flow.py
+      - pipeline/vision/enhance.py
+      - pipeline/vision/offline.py
+      - pipeline/vision/params.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/scenes
+    params:
+      - seed
+      - detector
+      - scenes.enhanced_examples
+    outs:
+      - models/detector
+      - reports/detector:
+          cache: false
+    metrics:
+      - reports/detector.json:
+          cache: false
+    plots:
+      - reports/detector_curve.csv:
+          cache: false
+          x: epoch
+          y: mask_map50

@@ -107,3 +107,57 @@ comparison:                  # the paper's Table 2 on our data (stages baseline@
     no_relation: {ablation: no_relation}
     no_entity: {ablation: no_entity}
     softmax: {projector_activation: softmax}
+
+scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> YOLO segmentation dataset
+  products: [HTRV16M_B0A]   # a scene holds one product's graspable objects, filled up from its family (null: every product)
+  scenes: 80                 # settled scenes (split train/val/test by scene); paper profile: 500 x 4 views = 2,000 images
+  views_per_scene: 4         # randomised camera + lights per settled scene (one image each)
+  objects_per_scene: 22      # paper: 22
+  image_width: 640
+  image_height: 480
+  tray_mm: [360, 270, 45]    # inner length (x), width (y), wall height
+  drop_height_mm: [10, 60]   # an object starts this high above the pile so far (bounding spheres apart) ...
+  drop_area: 0.35            # ... over this middle share of the tray's length and width (smaller: higher piles)
+  drop_wave_size: 4          # objects dropped together ...
+  drop_wave_s: 0.25          # ... and simulated this long before the next wave
+  physics_hz: 240            # simulation steps a second
+  settle_s: 1.5              # simulate at least this long ...
+  settle_max_s: 4.0          # ... and at most this long, until every object is slower than:
+  rest_speed_mm_s: 5.0
+  contact_offset_mm: 1.0     # PhysX contact offset (default 20 mm is too coarse for 2 mm O-ring cords)
+  support_normal_deg: 50     # a contact within this angle of vertical is a support (i lies on j)
+  colour_jitter: 0.08        # +- on each RGB channel of an object's material colour
+  shadows: false             # shadow maps (costly on the CPU renderer)
+  camera:                    # a top-down-ish camera, randomised per view
+    fovy_deg: 50
+    height_m: [0.40, 0.48]   # above the tray floor
+    tilt_deg: 12             # off vertical, at a random azimuth
+    roll_deg: 10             # about the optical axis
+    target_jitter_mm: 20     # the look-at point around the tray centre
+  lighting:
+    ambient: [0.25, 0.5]
+    intensity: [1.0, 3.0]    # directional light, random direction within 30 deg of vertical
+  val_fraction: 0.15         # share of scenes in each held-out split
+  test_fraction: 0.15
+  min_visible_fraction: 0.1  # an object is labelled for YOLO when at least this share of it is seen ...
+  min_pixels: 40             # ... and at least this many pixels
+  cover_fraction: 0.02       # i covers j (in a view) when i hides at least this share of j's silhouette
+  workers: 2                 # parallel render processes (Prefect process pool)
+  scenes_per_task: 5         # scenes a task renders (each process compiles shaders once, 5-12 s)
+  retries: 2                 # a failed task is retried this often
+  enhanced_examples: 3       # vision-enhanced example images written to reports/scenes/
+
+detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
+  model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
+  weights: null              # or a local .pt to fine-tune from (never downloaded)
+  epochs: 30
+  imgsz: 320                 # training and prediction size (paper profile 640)
+  batch: 16
+  workers: 2                 # dataloader processes
+  patience: 100              # early stopping (epochs without improvement)
+  optimizer: AdamW           # SGD | AdamW | Adam | auto (auto picks AdamW at lr 0.002 x 5 / (4 + classes):
+                             # 6e-5 for the catalogue's 165 classes, far too slow from scratch)
+  lr0: 0.002
+  mosaic: 1.0                # mosaic augmentation probability
+  close_mosaic: 5            # last epochs without mosaic
+  device: cpu                # cpu | cuda[:N]

@@ -28,3 +28,15 @@ comparison.test_questions: null
 comparison.random_questions: null
 comparison.retrieval_tokens: 8192
 comparison.lora.target_modules: [q_proj, v_proj]
+# Stacked scenes and the detector at the paper's scale: 2,000 images (500 scenes x 4 views)
+# of every product, YOLO11-seg at 640 for 100 epochs on the GPU.
+scenes.products: null
+scenes.scenes: 500
+scenes.workers: 8
+scenes.shadows: true
+detector.imgsz: 640
+detector.epochs: 100
+detector.batch: 32
+detector.workers: 8
+detector.close_mosaic: 10
+detector.device: cuda

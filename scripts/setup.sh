@@ -4,16 +4,38 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# SAPIEN renders on the CPU through Mesa's lavapipe Vulkan driver, Mesa 25 or newer only
+# (Debian 12's own Mesa 22 lacks a feature SAPIEN needs): on Debian 12 it comes from
+# bookworm-backports.
+mesa_version=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)
+if [ ! -f /usr/share/vulkan/icd.d/lvp_icd.json ] || ! dpkg --compare-versions "${mesa_version:-0}" ge 25; then
+  if [ "$(id -u)" != 0 ]; then
+    echo "setup: SAPIEN needs mesa-vulkan-drivers >= 25 (have ${mesa_version:-none}); rerun as root" >&2
+    exit 1
+  fi
+  . /etc/os-release
+  suite=()
+  if [ "${VERSION_CODENAME:-}" = bookworm ]; then
+    printf '%s\n' "Types: deb" "URIs: http://deb.debian.org/debian" "Suites: bookworm-backports" \
+      "Components: main" "Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg" \
+      > /etc/apt/sources.list.d/bookworm-backports.sources
+    suite=(-t bookworm-backports)
+  fi
+  apt-get update -q
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${suite[@]}" mesa-vulkan-drivers libvulkan1
+fi
+
 PY=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 # Reinstall only when the requirements changed since the last successful install.
 stamp=.venv/.requirements.sha256
-want=$(cat requirements.txt pyproject.toml | sha256sum | cut -d' ' -f1)
+want=$(cat requirements.txt requirements-nodeps.txt pyproject.toml | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip
   .venv/bin/python -m pip install --quiet -r requirements.txt
+  .venv/bin/python -m pip install --quiet --no-deps -r requirements-nodeps.txt
   .venv/bin/python -m pip install --quiet --no-deps -e .
   echo "$want" > "$stamp"
 fi

@@ -127,6 +127,30 @@ def test_comparison_stages_write_the_report(clone):
             "reports/comparison/ablations/no_entity.json"} <= files
 
 
+def test_vision_stages_render_scenes_and_train_the_detector_offline(clone):
+    """objects -> scenes (two render processes) -> detector (one tiny epoch) from the clone."""
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    params["scenes"].update(scenes=3, views_per_scene=2, objects_per_scene=8, val_fraction=0.34,
+                            test_fraction=0.34, workers=2, scenes_per_task=1, enhanced_examples=1)
+    params["detector"].update(epochs=1, imgsz=64, batch=4, workers=0)
+    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    run(["dvc", "repro", "detector"], clone)
+    scenes = json.loads((clone / "reports" / "scenes.json").read_text())
+    assert scenes["images"] == 6 and scenes["images_by_split"] == {"train": 2, "val": 2, "test": 2}
+    assert scenes["workers_seen"] == 2 and scenes["labelled_objects"] > 0
+    data = clone / "data" / "scenes"
+    assert len(list((data / "yolo" / "labels" / "train").glob("*.txt"))) == 2
+    assert len(list((data / "annotations").glob("*.json"))) == 3
+    assert (clone / "reports" / "scenes" / "example_0.png").read_bytes()[:4] == b"\x89PNG"
+    detector = json.loads((clone / "reports" / "detector.json").read_text())
+    assert 0.0 <= detector["mask_map50"] <= 1.0 and detector["scored_split"] == "test"
+    assert (clone / "models" / "detector" / "weights.safetensors").is_file()
+    assert (clone / "reports" / "detector_curve.csv").read_text().startswith("epoch,")
+    shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
+    files = {f for rev in shown.values() for f in rev.get("data", {})}
+    assert {"reports/scenes.json", "reports/detector.json", "reports/objects.json"} <= files
+
+
 def test_bad_document_fails_without_partial_output(clone):
     before = (clone / "data" / "graphs" / "CV01S.json").read_bytes()
     bad = clone / "data" / "documents" / "ZZ01S.md"

@@ -1,0 +1,160 @@
+"""Stage ``detector``: YOLO11 segmentation trained on the scenes' YOLO dataset, offline.
+
+``train_detector`` runs ultralytics' own trainer from the architecture yaml (or fine-tunes
+a local checkpoint); the result is stored as ``weights.safetensors`` (the state dict) plus
+``detector.json`` (architecture, class names, image size), and :class:`Detector` rebuilds
+the network from the yaml and loads that state dict, so using the trained detector never
+unpickles a file. ``evaluate_detector`` scores box and mask mAP on a split, per class.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.errors import AssemMateError
+from pipeline.vision.offline import load_weights, offline_ultralytics
+from pipeline.vision.params import DetectorParams
+
+WEIGHTS_FILE = "weights.safetensors"
+META_FILE = "detector.json"
+
+
+class DetectorError(AssemMateError):
+    """A missing or malformed trained detector, or a dataset it cannot use."""
+
+
+def _names(data_yaml: Path) -> dict[int, str]:
+    import yaml
+
+    return {int(k): str(v) for k, v in yaml.safe_load(data_yaml.read_text())["names"].items()}
+
+
+def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path) -> dict:
+    """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best"}`` where
+    ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val)."""
+    offline_ultralytics()
+    from ultralytics import YOLO
+
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    model = YOLO(params.model, task="segment")
+    extra: dict[str, Any] = {}
+    if params.weights:
+        extra["pretrained"] = str(load_weights(params.weights))
+    start = time.perf_counter()
+    model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
+                workers=params.workers, patience=params.patience, optimizer=params.optimizer, lr0=params.lr0, mosaic=params.mosaic,
+                close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
+                project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
+                verbose=False, **extra)
+    best = run_dir / "weights" / "best.pt"
+    if not best.is_file():
+        raise DetectorError(f"{run_dir}: training wrote no best.pt")
+    return {"seconds": round(time.perf_counter() - start, 1), "epochs": params.epochs, "best": str(best)}
+
+
+def export_detector(checkpoint: Path, params: DetectorParams, data_yaml: Path, out: Path) -> None:
+    """Write the checkpoint's weights as safetensors + ``detector.json`` into ``out``."""
+    offline_ultralytics()
+    from safetensors.torch import save_file
+    from ultralytics import YOLO
+
+    model = YOLO(str(checkpoint))   # our own run's checkpoint, just written by the trainer
+    state = {k: v.detach().float().contiguous() for k, v in model.model.state_dict().items()}
+    save_file(state, str(out / WEIGHTS_FILE))
+    names = _names(data_yaml)
+    (out / META_FILE).write_text(json.dumps({"model": params.model, "imgsz": params.imgsz,
+                                             "names": {str(k): v for k, v in names.items()}}, indent=1) + "\n")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detected object: class id and name, confidence, box (x0, y0, x1, y1) pixels and
+    its (H, W) bool mask at the input image's size."""
+
+    class_id: int
+    name: str
+    confidence: float
+    box: tuple[float, float, float, float]
+    mask: np.ndarray
+
+
+class Detector:
+    """The trained detector of a ``models/detector`` directory, safely loaded."""
+
+    def __init__(self, directory: str | Path, device: str = "cpu"):
+        offline_ultralytics()
+        import torch
+        from safetensors.torch import load_file
+        from ultralytics import YOLO
+
+        directory = Path(directory)
+        try:
+            meta = json.loads((directory / META_FILE).read_text())
+            state = load_file(str(directory / WEIGHTS_FILE))
+        except (OSError, ValueError) as e:
+            raise DetectorError(f"{directory}: not a trained detector ({e}); run `dvc repro detector`") from None
+        self.names = {int(k): v for k, v in meta["names"].items()}
+        self.imgsz = int(meta["imgsz"])
+        self.model = YOLO(meta["model"], task="segment")
+        from ultralytics.nn.tasks import SegmentationModel
+
+        net = SegmentationModel(meta["model"], nc=len(self.names), verbose=False)
+        missing, unexpected = net.load_state_dict({k: v for k, v in state.items()}, strict=False)
+        if missing or unexpected:
+            raise DetectorError(f"{directory}: weights do not fit {meta['model']} with {len(self.names)} classes")
+        net.names = self.names
+        self.model.model = net.to(torch.device(device)).eval()
+        self.device = device
+
+    def detect(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
+        """Detections in an (H, W, 3) uint8 BGR image, masks at the image's size."""
+        result = self.model.predict(image_bgr, imgsz=self.imgsz, conf=conf, device=self.device, verbose=False,
+                                    retina_masks=True)[0]
+        if result.masks is None:
+            return []
+        boxes = result.boxes
+        masks = result.masks.data.cpu().numpy() > 0.5
+        return [Detection(int(c), self.names[int(c)], float(s), tuple(float(x) for x in b), m)
+                for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), masks,
+                                      strict=True)]
+
+
+def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams, split: str, out_dir: Path) -> dict:
+    """Box and mask mAP50 / mAP50-95 on ``split``, overall and per class present there."""
+    offline_ultralytics()
+    from ultralytics import YOLO
+
+    model = YOLO(str(checkpoint))
+    metrics = model.val(data=str(data_yaml.resolve()), split=split, imgsz=params.imgsz, batch=params.batch,
+                        device=params.device, plots=False, verbose=False, project=str(out_dir.parent.resolve()),
+                        name=out_dir.name, exist_ok=True)
+    names = _names(data_yaml)
+    per_class = {}
+    for k, class_id in enumerate(metrics.box.ap_class_index):
+        per_class[names[int(class_id)]] = {
+            "box_map50": round(float(metrics.box.ap50[k]), 4), "box_map50_95": round(float(metrics.box.ap[k]), 4),
+            "mask_map50": round(float(metrics.seg.ap50[k]), 4), "mask_map50_95": round(float(metrics.seg.ap[k]), 4),
+        }
+    return {
+        "split": split,
+        "box_map50": round(float(metrics.box.map50), 4), "box_map50_95": round(float(metrics.box.map), 4),
+        "mask_map50": round(float(metrics.seg.map50), 4), "mask_map50_95": round(float(metrics.seg.map), 4),
+        "classes_scored": len(per_class),
+        "per_class": per_class,
+    }
+
+
+def training_curve(run_dir: Path) -> list[dict]:
+    """ultralytics' results.csv as rows of floats (epoch, losses, val metrics)."""
+    with open(run_dir / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return [{k.strip(): float(v) for k, v in row.items()} for row in rows]

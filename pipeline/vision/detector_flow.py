@@ -1,0 +1,65 @@
+"""Prefect flow of the ``detector`` stage: train, export and score YOLO11-seg, and the
+vision-enhanced examples drawn from its detections."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+
+from pipeline.errors import ConfigError
+from pipeline.orchestration import get_run_logger, stage_flow
+from pipeline.vision.dataset import SPLITS
+from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
+from pipeline.vision.enhance import enhance
+from pipeline.vision.params import DetectorParams
+
+
+@dataclass
+class DetectorResult:
+    metrics: dict             # reports/detector.json
+    curve: list[dict]         # reports/detector_curve.csv rows
+
+
+@stage_flow("detector")
+def detector_flow(data_yaml: str, params: DetectorParams, seed: int, run_dir: str, out: str) -> DetectorResult:
+    """Train on the scenes' YOLO dataset, export to ``out``, score val and test."""
+    logger = get_run_logger()
+    data = Path(data_yaml)
+    if not data.is_file():
+        raise ConfigError(f"{data}: no YOLO dataset (run `dvc repro scenes`)")
+    images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in SPLITS}
+    if not images["train"] or not images["val"]:
+        raise ConfigError(f"{data.parent}: the train and val splits need images, found {images}")
+    logger.info("training %s on %d images (imgsz %d, %d epochs, %s)", params.model, images["train"],
+                params.imgsz, params.epochs, params.device)
+    trained = train_detector(data, params, seed, Path(run_dir))
+    best = Path(trained["best"])
+    export_detector(best, params, data, Path(out))
+    scores = {split: evaluate_detector(best, data, params, split, Path(run_dir).with_name(f"val_{split}"))
+              for split in ("val", "test") if images[split]}
+    test = scores.get("test", scores["val"])
+    metrics = {
+        "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs, "device": params.device,
+        "images": images, "train_seconds": trained["seconds"],
+        "box_map50": test["box_map50"], "box_map50_95": test["box_map50_95"],
+        "mask_map50": test["mask_map50"], "mask_map50_95": test["mask_map50_95"],
+        "scored_split": test["split"], "splits": scores,
+    }
+    return DetectorResult(metrics, training_curve(Path(run_dir)))
+
+
+def write_detection_examples(detector_dir: Path, dataset: Path, count: int, reports: Path) -> list[str]:
+    """Vision-enhanced images from the trained detector's masks on ``count`` test images."""
+    reports.mkdir(parents=True, exist_ok=True)
+    detector = Detector(detector_dir)
+    images = sorted((dataset / "images" / "test").glob("*_v0.png"))[:count]
+    written = []
+    for k, path in enumerate(images):
+        image = cv2.imread(str(path))
+        detections = detector.detect(image)
+        enhanced, _, _ = enhance(image, [d.mask for d in detections], [d.name for d in detections])
+        cv2.imwrite(str(reports / f"detected_{k}.png"), enhanced)
+        written.append(f"detected_{k}.png")
+    return written

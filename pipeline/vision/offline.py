@@ -1,0 +1,67 @@
+"""ultralytics without network access: call :func:`offline_ultralytics` before importing it.
+
+Every place ultralytics 8.4 would reach the network, and what turns it off:
+
+- online check at import (``utils.is_online``): ``YOLO_OFFLINE=1``;
+- settings sync, anonymous events and crash reports: settings ``sync: false``;
+- logger integrations (clearml, comet, dvc, mlflow, raytune, tensorboard, wandb) and
+  the editor/exporter hints: settings ``false`` each; this project writes its own curves;
+- the Arial.ttf download for plots (``checks.check_font``): a local font (matplotlib's
+  DejaVuSans) placed where ultralytics looks first, ``<config dir>/Ultralytics/Arial.ttf``;
+- pip auto-install of missing requirements: ``YOLO_AUTOINSTALL=false``;
+- the AMP self-check on CUDA, which downloads yolo26n.pt as a reference
+  (``checks.check_amp``): skipped; AMP stays on (set ``amp`` off in training to disable);
+- weights: only a local file is ever loaded (``load_weights``); a bare name such as
+  ``yolo11n-seg.pt`` would be a download and is refused.
+
+Settings, fonts, weights and runs all live under the project's ``.cache/ultralytics``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from pipeline.errors import ConfigError
+
+CONFIG_DIR = Path(".cache/ultralytics")
+INTEGRATIONS = ("clearml", "comet", "dvc", "mlflow", "raytune", "tensorboard", "wandb", "vscode_msg", "openvino_msg")
+
+
+def offline_ultralytics(config_dir: Path = CONFIG_DIR) -> None:
+    """Set up ultralytics to run with no network access (idempotent)."""
+    config_dir = config_dir.resolve()
+    os.environ["YOLO_OFFLINE"] = "1"
+    os.environ["YOLO_AUTOINSTALL"] = "false"
+    os.environ["YOLO_CONFIG_DIR"] = str(config_dir)
+    os.environ.setdefault("YOLO_VERBOSE", "false")
+    user_dir = config_dir / "Ultralytics"
+    user_dir.mkdir(parents=True, exist_ok=True)
+    font = user_dir / "Arial.ttf"
+    if not font.exists():
+        import matplotlib
+
+        shutil.copyfile(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf", font)
+
+    from ultralytics import settings
+    from ultralytics.engine import trainer
+    from ultralytics.utils import checks
+
+    settings.update({"sync": False, **{name: False for name in INTEGRATIONS},
+                     "datasets_dir": str(config_dir / "datasets"), "weights_dir": str(config_dir / "weights"),
+                     "runs_dir": str(config_dir / "runs")})
+    if getattr(trainer.check_amp, "__name__", "") != "_amp_without_download":
+        def _amp_without_download(model, *args, **kwargs) -> bool:
+            return True   # skip the reference-model comparison; keep AMP on
+
+        trainer.check_amp = _amp_without_download
+        checks.check_amp = _amp_without_download
+
+
+def load_weights(path: str | Path) -> Path:
+    """A local weights file, checked; never a name ultralytics would download."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"detector.weights: {path} is not a local file (weights are never downloaded)")
+    return path

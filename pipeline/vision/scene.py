@@ -1,0 +1,352 @@
+"""One stacked scene in SAPIEN: a tray, objects dropped into it and settled, rendered views.
+
+``StackedScene(studio, plan, classes, objects_dir, params)`` builds the tray;
+``settle()`` drops the plan's objects into it in waves, from random poses above the pile,
+and runs physics until they rest; ``support()`` reads which object lies on which from the contacts; ``render(rng)``
+takes one randomised view (camera, lights) and returns a :class:`View`.
+
+Units: metres and SAPIEN's world frame (z up, tray floor at z = 0, tray centred on the
+origin, its length along x). Images are ``height x width``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.vision.params import ScenesParams
+from pipeline.vision.catalogue import ObjectClass
+from pipeline.vision.objects import read_pieces
+from pipeline.vision.shapes import MATERIALS
+
+MM = 1e-3
+
+
+@dataclass(frozen=True)
+class ScenePlan:
+    """What one scene holds: ``class_ids`` of its objects (repeats allowed), drawn from
+    ``family``; ``seed`` drives every random choice of the scene; ``split`` its YOLO split."""
+
+    index: int
+    family: str
+    class_ids: tuple[int, ...]
+    seed: int
+    split: str
+
+    @property
+    def name(self) -> str:
+        return f"scene_{self.index:04d}"
+
+
+@dataclass
+class View:
+    """One rendered view. ``instances`` holds, per pixel, the index of the object seen
+    there in the scene's object list, or -1 (tray, floor); ``amodal`` the object's whole
+    projected silhouette, seen or hidden."""
+
+    rgb: np.ndarray            # (H, W, 3) uint8
+    depth_mm: np.ndarray       # (H, W) uint16, distance along the optical axis
+    instances: np.ndarray      # (H, W) int16
+    amodal: list[np.ndarray]   # per object (H, W) bool
+    intrinsic: np.ndarray      # (3, 3)
+    extrinsic: np.ndarray      # (3, 4) world -> camera, OpenCV axes
+    light: dict
+
+
+def _random_quaternion(rng: np.random.Generator) -> list[float]:
+    """A uniformly random rotation as a (w, x, y, z) quaternion."""
+    q = rng.normal(size=4)
+    return list(q / np.linalg.norm(q))
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> list[float]:
+    """The (w, x, y, z) orientation of a SAPIEN camera at ``eye`` looking at ``target``
+    (SAPIEN cameras look along their x axis, y to the left, z up)."""
+    from transforms3d.quaternions import mat2quat
+
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    left = np.cross(up, forward)
+    left /= np.linalg.norm(left)
+    return list(mat2quat(np.stack([forward, left, np.cross(forward, left)], axis=1)))
+
+
+class Studio:
+    """The SAPIEN scene, floor, camera and light that every stacked scene of a process
+    reuses: a new ``sapien.Scene`` and camera cost seconds of pipeline set-up on the CPU
+    renderer, while swapping the actors in one scene costs milliseconds."""
+
+    def __init__(self, params: ScenesParams):
+        import sapien
+
+        sapien.physx.set_shape_config(contact_offset=params.contact_offset_mm * MM, rest_offset=0.0)
+        self.scene = sapien.Scene()
+        self.scene.set_timestep(1.0 / params.physics_hz)
+        self.floor_material = sapien.render.RenderMaterial(base_color=[0.6, 0.6, 0.6, 1.0], roughness=0.9)
+        self.scene.add_ground(-0.01, render_material=self.floor_material)
+        self.camera = self.scene.add_camera("camera", params.image_width, params.image_height,
+                                            np.deg2rad(params.camera.fovy_deg), 0.05, 3.0)
+        self.light = self.scene.add_directional_light([0, 0, -1], [1, 1, 1], shadow=params.shadows,
+                                                      shadow_map_size=1024)
+
+
+class StackedScene:
+    """One :class:`ScenePlan` built in a :class:`Studio`; see the module docstring. Call
+    :meth:`clear` when done, before the studio builds the next scene."""
+
+    def __init__(self, studio: Studio, plan: ScenePlan, classes: list[ObjectClass], objects_dir: Path,
+                 params: ScenesParams):
+        self.plan = plan
+        self.params = params
+        self.rng = np.random.default_rng(plan.seed)
+        self.scene, self.camera, self.light = studio.scene, studio.camera, studio.light
+        self.classes = [classes[c] for c in plan.class_ids]
+        self._objects_dir = Path(objects_dir)
+        self._pieces = {c.id: read_pieces(self._objects_dir / c.collision_mesh) for c in self.classes}
+        studio.floor_material.set_base_color([*self.rng.uniform(0.3, 0.9, size=3), 1.0])
+        self._build_tray()
+        self._radii = [float(np.linalg.norm(c.size_mm)) / 2 * MM for c in self.classes]
+        self.actors: list = [None] * len(self.classes)   # built as they are dropped (settle)
+
+    def clear(self) -> None:
+        """Remove this scene's tray and objects from the studio."""
+        for actor in [self.tray, *self.actors]:
+            if actor is not None:
+                self.scene.remove_entity(actor)
+        self.actors = []
+
+    # ---- building -----------------------------------------------------------------
+    def _build_tray(self) -> None:
+        import sapien
+
+        length, width, wall = (x * MM for x in self.params.tray_mm)
+        t = 0.03  # wall and floor thickness (thick: small fast parts must not tunnel through)
+        colour = self.rng.uniform(0.15, 0.85, size=3)
+        material = sapien.render.RenderMaterial(base_color=[*colour, 1.0], roughness=0.8)
+        builder = self.scene.create_actor_builder()
+        parts = [((length / 2 + t, width / 2 + t, t / 2), (0, 0, -t / 2)),
+                 ((t / 2, width / 2 + t, wall / 2), (length / 2 + t / 2, 0, wall / 2)),
+                 ((t / 2, width / 2 + t, wall / 2), (-length / 2 - t / 2, 0, wall / 2)),
+                 ((length / 2 + t, t / 2, wall / 2), (0, width / 2 + t / 2, wall / 2)),
+                 ((length / 2 + t, t / 2, wall / 2), (0, -width / 2 - t / 2, wall / 2))]
+        for half, centre in parts:
+            builder.add_box_collision(sapien.Pose(centre), half_size=half)
+            builder.add_box_visual(sapien.Pose(centre), half_size=half, material=material)
+        self.tray = builder.build_static(name="tray")
+
+    def _build_object(self, k: int, c: ObjectClass):
+        import sapien
+
+        base, density = MATERIALS[c.material]
+        jitter = self.params.colour_jitter
+        colour = np.clip(np.asarray(base) + self.rng.uniform(-jitter, jitter, size=3), 0, 1)
+        metallic = 0.8 if "steel" in c.material or c.material in ("brass", "aluminium", "lead") else 0.0
+        material = sapien.render.RenderMaterial(base_color=[*colour, 1.0], metallic=metallic,
+                                                roughness=float(self.rng.uniform(0.3, 0.7)))
+        friction = sapien.physx.PhysxMaterial(static_friction=0.8, dynamic_friction=0.6, restitution=0.0)
+        builder = self.scene.create_actor_builder()
+        builder.add_multiple_convex_collisions_from_file(str(self._objects_dir / c.collision_mesh),
+                                                         material=friction, density=density)
+        builder.add_visual_from_file(str(self._objects_dir / c.visual_mesh), material=material)
+        actor = builder.build(name=f"{k}:{c.name}")
+        return actor
+
+    def _drop_wave(self, wave: list[int]) -> None:
+        """Place the objects ``wave`` above the middle ``drop_area`` of the tray at random
+        orientations, each ``drop_height_mm`` above the pile so far, their bounding spheres
+        clear of each other."""
+        import sapien
+
+        length, width, _ = (x * MM for x in self.params.tray_mm)
+        low, high = (x * MM for x in self.params.drop_height_mm)
+        half_x, half_y = length * self.params.drop_area / 2, width * self.params.drop_area / 2
+        pile_top = max((self._centre_of_mass(a)[2] + r for a, r in zip(self.actors, self._radii, strict=True)
+                        if a is not None), default=0.0)
+        placed: list[tuple[np.ndarray, float]] = []
+        for k in wave:
+            radius = self._radii[k]
+            z = pile_top + radius + self.rng.uniform(low, high)
+            for _ in range(100):
+                centre = np.array([self.rng.uniform(-half_x, half_x), self.rng.uniform(-half_y, half_y), z])
+                if all(np.linalg.norm(centre - o) > radius + r for o, r in placed):
+                    break
+                z += radius / 10    # crowded: rise
+            placed.append((centre, radius))
+            actor = self._build_object(k, self.classes[k])
+            # the pose is the mesh frame's: put the centre of mass at the chosen point
+            body = actor.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+            body.set_max_depenetration_velocity(0.5)
+            rotation = sapien.Pose([0, 0, 0], _random_quaternion(self.rng))
+            offset = (rotation * body.cmass_local_pose).p
+            actor.set_pose(sapien.Pose(centre - offset, rotation.q))
+            self.actors[k] = actor
+
+    def place(self, k: int, pose: list[float]) -> None:
+        """Put object ``k`` at ``pose`` = ``[x, y, z, qw, qx, qy, qz]`` (its mesh frame, as
+        in the annotations), building it if needed; :meth:`settle` drops only the others."""
+        import sapien
+
+        if self.actors[k] is None:
+            self.actors[k] = self._build_object(k, self.classes[k])
+        self.actors[k].set_pose(sapien.Pose(pose[:3], pose[3:]))
+
+    # ---- physics ------------------------------------------------------------------
+    def settle(self) -> dict:
+        """Drop the objects not yet placed in waves of ``drop_wave_size`` (``drop_wave_s``
+        apart), then step until every object rests (at least ``settle_s``, at most
+        ``settle_max_s`` in all); objects that left the tray are removed. Returns
+        ``{"seconds", "rested", "removed": [object indices]}``."""
+        order = [int(k) for k in self.rng.permutation(len(self.classes)) if self.actors[k] is None]
+        size = self.params.drop_wave_size
+        wave_steps = int(self.params.drop_wave_s * self.params.physics_hz)
+        step = 0
+        for start in range(0, len(order), size):
+            self._drop_wave(order[start:start + size])
+            for _ in range(wave_steps):
+                self.scene.step()
+            step += wave_steps
+        steps_min = step + int(self.params.settle_s * self.params.physics_hz)
+        steps_max = step + int(self.params.settle_max_s * self.params.physics_hz)
+        rested = False
+        while step < steps_max:
+            for _ in range(60):
+                self.scene.step()
+            step += 60
+            if step >= steps_min and self._max_speed() < self.params.rest_speed_mm_s * MM:
+                rested = True
+                break
+        removed = [k for k, a in enumerate(self.actors) if a is not None and not self._inside(a)]
+        for k in removed:
+            self.scene.remove_entity(self.actors[k])
+            self.actors[k] = None
+        if removed:
+            self.scene.step()  # refresh the contact list: it still names the removed bodies
+        return {"seconds": step / self.params.physics_hz, "rested": rested, "removed": removed}
+
+    def _bodies(self):
+        import sapien
+
+        return [a.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent) if a is not None else None
+                for a in self.actors]
+
+    def _max_speed(self) -> float:
+        speeds = [np.linalg.norm(b.linear_velocity) for b in self._bodies() if b is not None]
+        return float(max(speeds, default=0.0))
+
+    def _centre_of_mass(self, actor) -> np.ndarray:
+        import sapien
+
+        body = actor.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        return (actor.pose * body.cmass_local_pose).p
+
+    def _inside(self, actor) -> bool:
+        length, width, wall = (x * MM for x in self.params.tray_mm)
+        x, y, z = self._centre_of_mass(actor)
+        return abs(x) < length / 2 and abs(y) < width / 2 and -0.005 < z < wall + 0.3
+
+    def support(self) -> list[tuple[int, int]]:
+        """``(i, j)`` for every object i that lies on object j: they touch, the contact
+        normal is within ``support_normal_deg`` of vertical, and i's centre of mass is the
+        higher one."""
+        bodies = self._bodies()
+        index = {id(b): k for k, b in enumerate(bodies) if b is not None}
+        cos_limit = np.cos(np.deg2rad(self.params.support_normal_deg))
+        pairs: set[tuple[int, int]] = set()
+        for contact in self.scene.get_contacts():
+            a, b = (index.get(id(body)) for body in contact.bodies)
+            if a is None or b is None or a == b:
+                continue
+            for point in contact.points:
+                if abs(point.normal[2]) < cos_limit or np.linalg.norm(point.impulse) <= 0:
+                    continue
+                za, zb = (self._centre_of_mass(self.actors[k])[2] for k in (a, b))
+                upper, lower = (a, b) if za > zb else (b, a)
+                pairs.add((upper, lower))
+                break
+        return sorted(pairs)
+
+    def poses(self) -> list[list[float] | None]:
+        """Per object ``[x, y, z, qw, qx, qy, qz]`` (metres), None for a removed object."""
+        return [None if a is None else [*map(float, a.pose.p), *map(float, a.pose.q)] for a in self.actors]
+
+    # ---- rendering ----------------------------------------------------------------
+    def render(self, rng: np.random.Generator) -> View:
+        """One view from a random camera pose and light within the params."""
+        import sapien
+
+        cam = self.params.camera
+        height = rng.uniform(*cam.height_m)
+        tilt = np.deg2rad(rng.uniform(0, cam.tilt_deg))
+        azimuth = rng.uniform(0, 2 * np.pi)
+        shift = np.array([np.cos(azimuth), np.sin(azimuth), 0]) * np.tan(tilt) * height
+        eye = np.array([0, 0, height]) + shift
+        target = np.append(rng.uniform(-1, 1, size=2) * cam.target_jitter_mm * MM, 0.0)
+        roll = rng.uniform(-cam.roll_deg, cam.roll_deg) * np.pi / 180
+        up = np.array([-np.sin(roll), np.cos(roll), 0.0])
+        self.camera.entity.set_pose(sapien.Pose(eye, look_at(eye, target, up)))
+
+        lights = self.params.lighting
+        ambient = float(rng.uniform(*lights.ambient))
+        intensity = float(rng.uniform(*lights.intensity))
+        direction = np.array([*rng.uniform(-0.6, 0.6, size=2), -1.0])
+        self.scene.set_ambient_light([ambient] * 3)
+        self.light.set_color([intensity] * 3)
+        self.light.entity.set_pose(sapien.Pose([0, 0, 1], look_at(np.zeros(3), direction, np.array([0, 1, 0]))))
+
+        self.scene.update_render()
+        self.camera.take_picture()
+        rgb = (np.clip(self.camera.get_picture("Color")[..., :3], 0, 1) * 255).astype(np.uint8)
+        position = self.camera.get_picture("Position")
+        depth_mm = np.clip(-position[..., 2] * 1000, 0, 65535).astype(np.uint16)
+        entity_ids = self.camera.get_picture("Segmentation")[..., 1]
+        instances = np.full(entity_ids.shape, -1, dtype=np.int16)
+        for k, actor in enumerate(self.actors):
+            if actor is not None:
+                instances[entity_ids == actor.per_scene_id] = k
+        intrinsic = self.camera.get_intrinsic_matrix()
+        extrinsic = self.camera.get_extrinsic_matrix()
+        amodal = [np.zeros(instances.shape, bool) if a is None else
+                  silhouette(self._pieces[c.id], a.pose.to_transformation_matrix(), intrinsic, extrinsic, instances.shape)
+                  for a, c in zip(self.actors, self.classes, strict=True)]
+        return View(rgb, depth_mm, instances, amodal, intrinsic, extrinsic,
+                    {"ambient": ambient, "intensity": intensity, "direction": [float(x) for x in direction],
+                     "camera_height_m": float(height), "camera_tilt_deg": float(np.rad2deg(tilt))})
+
+
+def _fill_convex(mask: np.ndarray, hull: np.ndarray) -> None:
+    """Set the pixels of ``mask`` whose centres lie inside the convex polygon ``hull``
+    ((n, 2) x, y in pixel units, pixel (i, j) centred at (j + 0.5, i + 0.5))."""
+    height, width = mask.shape
+    x0, y0 = np.floor(hull.min(axis=0)).astype(int)
+    x1, y1 = np.ceil(hull.max(axis=0)).astype(int)
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
+    if x0 >= x1 or y0 >= y1 or len(hull) < 3:
+        return
+    ys, xs = np.mgrid[y0:y1, x0:x1]
+    points = np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=1)          # (P, 2)
+    edges = np.roll(hull, -1, axis=0) - hull                                   # (n, 2)
+    rel = points[:, None, :] - hull[None, :, :]                                # (P, n, 2)
+    cross = edges[None, :, 0] * rel[..., 1] - edges[None, :, 1] * rel[..., 0]  # (P, n)
+    inside = (cross >= 0).all(axis=1) | (cross <= 0).all(axis=1)
+    mask[y0:y1, x0:x1] |= inside.reshape(y1 - y0, x1 - x0)
+
+
+def silhouette(pieces: list[np.ndarray], pose: np.ndarray, intrinsic: np.ndarray, extrinsic: np.ndarray,
+               shape: tuple[int, int]) -> np.ndarray:
+    """The (H, W) mask of an object made of convex ``pieces`` (vertex arrays, mesh frame) at
+    world ``pose`` (4 x 4), projected through the camera and ignoring everything in front of
+    it: the object's amodal mask. A convex piece projects to the convex hull of its
+    projected vertices; a pixel belongs to it when its centre does (as in rendering)."""
+    import cv2
+
+    mask = np.zeros(shape, bool)
+    for vertices in pieces:
+        world = vertices @ pose[:3, :3].T + pose[:3, 3]
+        camera = world @ extrinsic[:, :3].T + extrinsic[:, 3]
+        if (camera[:, 2] <= 1e-4).any():
+            continue                        # (partly) behind the camera: not in a top view
+        pixels = camera @ intrinsic.T
+        uv = (pixels[:, :2] / pixels[:, 2:3]).astype(np.float32)
+        _fill_convex(mask, cv2.convexHull(uv).reshape(-1, 2).astype(np.float64))
+    return mask

@@ -1,0 +1,194 @@
+"""Prefect flow of the ``scenes`` stage: plan, render and label the stacked scenes.
+
+Scenes render in a process pool (SAPIEN's renderer is native state, not thread-safe):
+tasks of ``scenes_per_task`` scenes each, retried ``retries`` times. Each worker process
+keeps one :class:`Studio` for all the scenes it renders, so it compiles its shaders once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from pipeline.errors import ConfigError
+from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.vision.catalogue import ObjectClass, read_catalogue
+from pipeline.vision.dataset import SPLITS, data_yaml, make_layout, plan_scenes, render_scene
+from pipeline.vision.enhance import enhance
+from pipeline.vision.params import ScenesParams
+from pipeline.vision.scene import ScenePlan, Studio
+from pipeline.vision.vulkan import ensure_vulkan
+
+_STUDIO: Studio | None = None   # one per worker process
+
+
+def _render_chunk(plans: list[ScenePlan], classes: list[ObjectClass], objects_dir: str, params: ScenesParams,
+                  out: str) -> list[dict]:
+    """Render ``plans`` in this process's studio; per scene timings, end time and pid."""
+    global _STUDIO
+    try:
+        if _STUDIO is None:
+            _STUDIO = Studio(params)
+        done = []
+        for plan in plans:
+            timing = render_scene(_STUDIO, plan, classes, Path(objects_dir), params, Path(out))
+            done.append({**timing, "end": time.time(), "pid": os.getpid()})
+        return done
+    except Exception:
+        _STUDIO = None   # a retry starts from a fresh studio
+        raise
+
+
+render_chunk = stage_task(name="render-scenes")(_render_chunk)
+
+
+@contextlib.contextmanager
+def _workers_share_this_api() -> Iterator[None]:
+    """Point spawned worker processes at this process's Prefect API (its temporary server),
+    else each worker starts a temporary server of its own (seconds and a core each). Their
+    logs go to stderr only: shipped to the API, the last of them would race the temporary
+    server's shutdown."""
+    previous = os.environ.get("PREFECT_API_URL")
+    previous_logging = os.environ.get("PREFECT_LOGGING_TO_API_ENABLED")
+    os.environ["PREFECT_LOGGING_TO_API_ENABLED"] = "false"
+    if not previous:
+        from prefect.server.api.server import SubprocessASGIServer
+
+        server = SubprocessASGIServer()   # the running temporary server of this process
+        if server.server_process is not None:
+            os.environ["PREFECT_API_URL"] = server.api_url
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop("PREFECT_API_URL", None)
+        if previous_logging is None:
+            os.environ.pop("PREFECT_LOGGING_TO_API_ENABLED", None)
+        else:
+            os.environ["PREFECT_LOGGING_TO_API_ENABLED"] = previous_logging
+
+
+@dataclass
+class ScenesResult:
+    summary: dict             # reports/scenes.json
+    plans: list[ScenePlan]
+
+
+def _products(classes: list[ObjectClass], wanted: list[str] | None) -> list[str]:
+    known = sorted({p for c in classes for p in c.products})
+    if wanted is None:
+        return known
+    unknown = [p for p in wanted if p not in known]
+    if unknown or not wanted:
+        raise ConfigError(f"params: scenes.products: {unknown or 'empty list'} not products with graspable "
+                          f"objects; known: {', '.join(known)}")
+    return wanted
+
+
+def _throughput(timings: list[dict], images: int, views: int) -> dict:
+    """Images a second over the whole run after each worker's first scene (shader warm-up)."""
+    first_end: dict[int, float] = {}
+    for t in sorted(timings, key=lambda t: t["end"]):
+        first_end.setdefault(t["pid"], t["end"])
+    warm = max(first_end.values())
+    after = [t for t in timings if t["end"] > warm]
+    span = max((t["end"] for t in after), default=warm) - warm
+    return {"workers_seen": len(first_end),
+            "images_per_second": round(len(after) * views / span, 3) if span > 0 else None,
+            "settle_s_mean": round(float(np.mean([t["settle_s"] for t in timings])), 3),
+            "render_s_per_image": round(float(np.mean([t["render_s"] / t["views"] for t in after or timings])), 3)}
+
+
+@stage_flow("scenes")
+def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str) -> ScenesResult:
+    """Plan, render and label every scene into ``out`` (an empty directory)."""
+    logger = get_run_logger()
+    start = time.perf_counter()
+    icd = ensure_vulkan()
+    classes = read_catalogue(objects_dir)
+    plans = plan_scenes(classes, _products(classes, params.products), params, seed)
+    make_layout(Path(out))
+    (Path(out) / "yolo" / "data.yaml").write_text(data_yaml(classes), encoding="utf-8")
+    chunks = [plans[i:i + params.scenes_per_task] for i in range(0, len(plans), params.scenes_per_task)]
+    logger.info("%d scenes x %d views in %d tasks on %d workers (Vulkan driver %s)", len(plans),
+                params.views_per_scene, len(chunks), params.workers, icd)
+    task = render_chunk.with_options(retries=params.retries)
+    from prefect.task_runners import ProcessPoolTaskRunner
+
+    with _workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
+        futures = [runner.submit(task, {"plans": chunk, "classes": quote(classes), "objects_dir": objects_dir,
+                                        "params": params, "out": out}) for chunk in chunks]
+        timings = [t for chunk in results(futures, "scene tasks") for t in chunk]
+    summary = summarise(Path(out), plans, classes, params, timings)
+    summary["seconds"] = round(time.perf_counter() - start, 2)
+    return ScenesResult(summary, plans)
+
+
+def summarise(out: Path, plans: list[ScenePlan], classes: list[ObjectClass], params: ScenesParams,
+              timings: list[dict]) -> dict:
+    """The stage's metrics from the written annotations."""
+    import json
+
+    annotations = [json.loads((out / "annotations" / f"{p.name}.json").read_text()) for p in plans]
+    labels = sum(v["labels"] for a in annotations for v in a["views"])
+    images = sum(len(a["views"]) for a in annotations)
+    on_pairs = [len(a["on"]) for a in annotations]
+    lying_on = [len({i for i, _ in a["on"]}) / len(a["objects"]) for a in annotations]
+    visible = [o["visible_fraction"] for a in annotations for v in a["views"] for o in v["objects"]]
+    present = {a["objects"][k]["class_id"] for a in annotations for k in range(len(a["objects"]))}
+    return {
+        "scenes": len(plans), "images": images,
+        "images_by_split": {s: sum(len(a["views"]) for a in annotations if a["split"] == s) for s in SPLITS},
+        "classes_in_catalogue": len(classes), "classes_in_scenes": len(present),
+        "labelled_objects": labels, "labels_per_image": round(labels / images, 2),
+        "support_pairs_per_scene": round(float(np.mean(on_pairs)), 2),
+        "share_lying_on_another": round(float(np.mean(lying_on)), 3),
+        "mean_visible_fraction": round(float(np.mean(visible)), 3),
+        "objects_removed": sum(len(a["settle"]["removed"]) for a in annotations),
+        "scenes_not_rested": sum(not a["settle"]["rested"] for a in annotations),
+        **_throughput(timings, images, params.views_per_scene),
+    }
+
+
+def _colour_instances(instances: np.ndarray) -> np.ndarray:
+    palette = (np.random.default_rng(7).uniform(40, 255, size=(256, 3))).astype(np.uint8)
+    palette[0] = 0
+    return palette[instances]
+
+
+def write_examples(out: Path, plans: list[ScenePlan], classes: list[ObjectClass], count: int,
+                   reports: Path) -> list[str]:
+    """For ``count`` test scenes (view 0): ``example_K.png`` (RGB | segmentation / depth |
+    enhanced, from ground-truth masks) and ``enhanced_K.png`` into ``reports``."""
+    import json
+
+    reports.mkdir(parents=True, exist_ok=True)
+    chosen = [p for p in plans if p.split == "test"][:count] or plans[:count]
+    written = []
+    for k, plan in enumerate(chosen):
+        annotation = json.loads((out / "annotations" / f"{plan.name}.json").read_text())
+        view = annotation["views"][0]
+        rgb = cv2.imread(str(out / view["image"]))
+        instances = cv2.imread(str(out / view["instances"]), cv2.IMREAD_UNCHANGED)
+        depth = cv2.imread(str(out / view["depth"]), cv2.IMREAD_UNCHANGED).astype(np.float32)
+        near, far = np.percentile(depth, [1, 99])
+        depth_img = cv2.applyColorMap(np.clip((depth - near) / max(far - near, 1) * 255, 0, 255).astype(np.uint8),
+                                      cv2.COLORMAP_VIRIDIS)
+        seen = [o for o in view["objects"] if o["visible_px"] > 0]
+        masks = [instances == o["object"] + 1 for o in seen]
+        names = [annotation["objects"][o["object"]]["name"] for o in seen]
+        enhanced, _, _ = enhance(rgb, masks, names)
+        panel = np.concatenate([np.concatenate([rgb, _colour_instances(instances)], axis=1),
+                                np.concatenate([depth_img, enhanced], axis=1)], axis=0)
+        cv2.imwrite(str(reports / f"example_{k}.png"), panel)
+        cv2.imwrite(str(reports / f"enhanced_{k}.png"), enhanced)
+        written += [f"example_{k}.png", f"enhanced_{k}.png"]
+    return written
+

@@ -1,0 +1,39 @@
+"""DVC stage `detector`: data/scenes/yolo -> models/detector/ (YOLO11-seg weights as
+safetensors + detector.json), reports/detector.json (box and mask mAP on the held-out
+scenes, per class), the training curve reports/detector_curve.csv and detection examples
+in reports/detector/."""
+
+import csv
+import io
+from pathlib import Path
+
+from pipeline.config import load_params
+from pipeline.io import atomic_directory, atomic_write_json, atomic_write_text
+from pipeline.orchestration import run_stage
+from pipeline.vision.detector_flow import detector_flow, write_detection_examples
+from pipeline.vision.params import detector_params, scenes_params
+
+DATASET = Path("data/scenes/yolo")
+RUN_DIR = ".cache/ultralytics/runs/detector"   # ultralytics' scratch run (checkpoints, csv)
+CURVE_COLUMNS = {"epoch": "epoch", "train/box_loss": "box_loss", "train/seg_loss": "seg_loss",
+                 "train/cls_loss": "cls_loss", "metrics/mAP50(B)": "box_map50", "metrics/mAP50(M)": "mask_map50",
+                 "metrics/mAP50-95(M)": "mask_map50_95"}
+
+
+def main() -> None:
+    params = load_params()
+    with atomic_directory("models/detector") as tmp:
+        result = detector_flow(str(DATASET / "data.yaml"), detector_params(params), params.seed, RUN_DIR, str(tmp))
+    with atomic_directory("reports/detector") as tmp:
+        write_detection_examples(Path("models/detector"), DATASET, scenes_params(params).enhanced_examples, tmp)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(CURVE_COLUMNS.values())
+    for row in result.curve:
+        writer.writerow([int(row["epoch"]), *(round(row.get(k, float("nan")), 5) for k in list(CURVE_COLUMNS)[1:])])
+    atomic_write_text("reports/detector_curve.csv", buffer.getvalue())
+    atomic_write_json("reports/detector.json", result.metrics)
+
+
+if __name__ == "__main__":
+    run_stage(main)

@@ -1,0 +1,25 @@
+"""DVC stage `objects`: the product graphs -> data/objects/ (one procedural visual and
+collision mesh a graspable part or tool, and catalogue.json with the class ids)."""
+
+from pipeline.graphs.store import read_graphs
+from pipeline.io import atomic_directory, atomic_write_json
+from pipeline.orchestration import run_stage
+from pipeline.vision.objects import build_objects
+
+
+def main() -> None:
+    with atomic_directory("data/objects") as tmp:
+        classes = build_objects(read_graphs("data/graphs"), tmp)
+    families: dict[str, int] = {}
+    for c in classes:
+        families[c.family] = families.get(c.family, 0) + 1
+    atomic_write_json("reports/objects.json", {
+        "classes": len(classes),
+        "parts": sum(c.kind == "part" for c in classes),
+        "tools": sum(c.kind == "tool" for c in classes),
+        "shape_families": len(families),
+    })
+
+
+if __name__ == "__main__":
+    run_stage(main)

@@ -1,0 +1,26 @@
+"""DVC stage `scenes`: data/objects/ -> data/scenes/ (SAPIEN stacked scenes: RGB, depth,
+instances, annotations with poses, visibility and support/occlusion relations, and a
+YOLO segmentation dataset), reports/scenes.json and example images in reports/scenes/."""
+
+from pathlib import Path
+
+from pipeline.config import load_params
+from pipeline.io import atomic_directory, atomic_write_json
+from pipeline.orchestration import run_stage
+from pipeline.vision.catalogue import read_catalogue
+from pipeline.vision.scene_flow import scenes_flow, write_examples
+from pipeline.vision.params import scenes_params
+
+
+def main() -> None:
+    params = load_params()
+    p = scenes_params(params)
+    with atomic_directory("data/scenes") as tmp:
+        result = scenes_flow("data/objects", p, params.seed, str(tmp))
+        with atomic_directory("reports/scenes") as examples:
+            write_examples(tmp, result.plans, read_catalogue("data/objects"), p.enhanced_examples, Path(examples))
+    atomic_write_json("reports/scenes.json", result.summary)
+
+
+if __name__ == "__main__":
+    run_stage(main)

@@ -1,0 +1,105 @@
+"""YOLO11-seg trains, exports and detects with the network unreachable."""
+
+from __future__ import annotations
+
+import socket
+
+import cv2
+import numpy as np
+import pytest
+
+from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
+from pipeline.vision.labels import mask_polygon, yolo_line
+from pipeline.vision.params import DetectorParams
+
+SIZE = 96
+
+
+def _synthetic_dataset(root, images_per_split: int = 6):
+    """Discs (class 0) and squares (class 1) on noise, labelled from their masks."""
+    rng = np.random.default_rng(0)
+    for split in ("train", "val", "test"):
+        (root / "images" / split).mkdir(parents=True)
+        (root / "labels" / split).mkdir(parents=True)
+        for k in range(images_per_split):
+            image = rng.integers(0, 60, size=(SIZE, SIZE, 3), dtype=np.uint8)
+            lines = []
+            for class_id in (0, 1):
+                mask = np.zeros((SIZE, SIZE), np.uint8)
+                x, y = (int(v) for v in rng.integers(20, SIZE - 20, size=2))
+                if class_id == 0:
+                    cv2.circle(mask, (x, y), 12, 1, -1)
+                else:
+                    cv2.rectangle(mask, (x - 10, y - 10), (x + 10, y + 10), 1, -1)
+                image[mask.astype(bool)] = (40, 200, 220) if class_id == 0 else (220, 80, 40)
+                lines.append(yolo_line(class_id, mask_polygon(mask.astype(bool)), SIZE, SIZE))
+            cv2.imwrite(str(root / "images" / split / f"im{k}.png"), image)
+            (root / "labels" / split / f"im{k}.txt").write_text("\n".join(lines) + "\n")
+    data = root / "data.yaml"
+    data.write_text('train: images/train\nval: images/val\ntest: images/test\nnames:\n  0: "Disc"\n  1: "Square"\n')
+    return data
+
+
+@pytest.fixture
+def no_network(monkeypatch):
+    """Every socket connection and name lookup fails, and is recorded."""
+    attempts = []
+
+    def refuse(*args, **kwargs):
+        attempts.append(args)
+        raise OSError("network unreachable (test)")
+
+    def refuse_connect(self, address):
+        if self.family in (socket.AF_INET, socket.AF_INET6):
+            attempts.append(address)
+            raise OSError("network unreachable (test)")
+        return real_connect(self, address)
+
+    real_connect = socket.socket.connect
+    monkeypatch.setattr(socket, "getaddrinfo", refuse)
+    monkeypatch.setattr(socket, "create_connection", refuse)
+    monkeypatch.setattr(socket.socket, "connect", refuse_connect)
+    return attempts
+
+
+def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_network, monkeypatch):
+    monkeypatch.chdir(tmp_path)                      # settings, font and runs go under ./.cache
+    data = _synthetic_dataset(tmp_path / "dataset")
+    params = DetectorParams(model="yolo11n-seg.yaml", weights=None, epochs=1, imgsz=64, batch=4, workers=0,
+                            patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0, close_mosaic=0, device="cpu")
+    run = tmp_path / "runs" / "train"
+    result = train_detector(data, params, seed=0, run_dir=run)
+    curve = training_curve(run)
+    assert len(curve) == 1 and "metrics/mAP50(M)" in curve[0]
+    scores = evaluate_detector(run / "weights" / "best.pt", data, params, "test", tmp_path / "runs" / "val")
+    assert {"box_map50", "mask_map50", "mask_map50_95", "per_class"} <= set(scores)
+    assert 0.0 <= scores["mask_map50"] <= 1.0
+    out = tmp_path / "model"
+    out.mkdir()
+    export_detector(run / "weights" / "best.pt", params, data, out)
+    detector = Detector(out)
+    assert detector.names == {0: "Disc", 1: "Square"}
+    detections = detector.detect(cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "im0.png")), conf=0.0)
+    for d in detections:                             # an untrained net may find nothing; shapes must hold
+        assert d.mask.shape == (SIZE, SIZE) and d.name in ("Disc", "Square")
+    assert result["epochs"] == 1
+    assert no_network == []                          # not one connection or lookup was tried
+    assert (tmp_path / ".cache" / "ultralytics" / "Ultralytics" / "Arial.ttf").is_file()
+
+
+def test_weights_to_fine_tune_from_must_be_a_local_file(tmp_path, monkeypatch):
+    from pipeline.errors import ConfigError
+
+    monkeypatch.chdir(tmp_path)
+    params = DetectorParams(model="yolo11n-seg.yaml", weights="yolo11n-seg.pt", epochs=1, imgsz=64, batch=4,
+                            workers=0, patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0, close_mosaic=0, device="cpu")
+    with pytest.raises(ConfigError, match="never downloaded"):
+        train_detector(tmp_path / "data.yaml", params, seed=0, run_dir=tmp_path / "run")
+
+
+def test_a_missing_detector_directory_is_a_clear_error(tmp_path, monkeypatch):
+    from pipeline.vision.detector import DetectorError
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DetectorError, match="dvc repro detector"):
+        Detector(tmp_path / "nothing")
