@@ -341,11 +341,15 @@ stages:
       - pipeline/vision/dataset.py
       - pipeline/vision/enhance.py
       - pipeline/vision/labels.py
+      - pipeline/vision/objects.py
+      - pipeline/vision/offline.py
       - pipeline/vision/params.py
+      - pipeline/vision/primitives.py
       - pipeline/vision/scene.py
       - pipeline/vision/scene_flow.py
-      - pipeline/vision/shapes.py       # MATERIALS: colours and densities
+      - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
+      - pipeline/graphs
       - pipeline/orchestration.py
       - pipeline/config.py
       - pipeline/io.py
@@ -366,7 +370,6 @@ stages:
     cmd: python stages/detector.py
     deps:
       - stages/detector.py
-      - pipeline/vision/dataset.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
@@ -389,7 +392,6 @@ stages:
       - reports/detector.json:
           cache: false
     plots:
-      - reports/detector_curve.csv:
+      - reports/detector_curve.csv:     # every column (losses, box and mask mAP) by epoch
           cache: false
           x: epoch
-          y: mask_map50

@@ -130,13 +130,13 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
   shadows: false             # shadow maps (costly on the CPU renderer)
   camera:                    # a top-down-ish camera, randomised per view
     fovy_deg: 50
-    height_m: [0.40, 0.48]   # above the tray floor
+    height_m: [0.34, 0.40]   # above the tray floor (the tray about fills the view)
     tilt_deg: 12             # off vertical, at a random azimuth
     roll_deg: 10             # about the optical axis
     target_jitter_mm: 20     # the look-at point around the tray centre
   lighting:
     ambient: [0.25, 0.5]
-    intensity: [1.0, 3.0]    # directional light, random direction within 30 deg of vertical
+    intensity: [1.0, 3.0]    # directional light, random direction up to about 40 deg off vertical
   val_fraction: 0.15         # share of scenes in each held-out split
   test_fraction: 0.15
   min_visible_fraction: 0.1  # an object is labelled for YOLO when at least this share of it is seen ...
@@ -150,9 +150,12 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
-  epochs: 30
+  epochs: 32                 # measured: ~50 s an epoch on 2 cores for 224 images at 320
   imgsz: 320                 # training and prediction size (paper profile 640)
-  batch: 16
+  batch: 8
+  nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
+                             # would leave a few hundred training images ~4 steps an epoch)
+  warmup_epochs: 1
   workers: 2                 # dataloader processes
   patience: 100              # early stopping (epochs without improvement)
   optimizer: AdamW           # SGD | AdamW | Adam | auto (auto picks AdamW at lr 0.002 x 5 / (4 + classes):

@@ -22,10 +22,10 @@ CURVE_COLUMNS = {"epoch": "epoch", "train/box_loss": "box_loss", "train/seg_loss
 
 def main() -> None:
     params = load_params()
-    with atomic_directory("models/detector") as tmp:
-        result = detector_flow(str(DATASET / "data.yaml"), detector_params(params), params.seed, RUN_DIR, str(tmp))
-    with atomic_directory("reports/detector") as tmp:
-        write_detection_examples(Path("models/detector"), DATASET, scenes_params(params).enhanced_examples, tmp)
+    # the model replaces models/detector only once its examples are drawn
+    with atomic_directory("models/detector") as model, atomic_directory("reports/detector") as examples:
+        result = detector_flow(str(DATASET / "data.yaml"), detector_params(params), params.seed, RUN_DIR, str(model))
+        write_detection_examples(model, DATASET, scenes_params(params).enhanced_examples, examples)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CURVE_COLUMNS.values())

@@ -15,10 +15,9 @@ from pipeline.vision.params import scenes_params
 def main() -> None:
     params = load_params()
     p = scenes_params(params)
-    with atomic_directory("data/scenes") as tmp:
+    with atomic_directory("data/scenes") as tmp, atomic_directory("reports/scenes") as examples:
         result = scenes_flow("data/objects", p, params.seed, str(tmp))
-        with atomic_directory("reports/scenes") as examples:
-            write_examples(tmp, result.plans, read_catalogue("data/objects"), p.enhanced_examples, Path(examples))
+        write_examples(tmp, result.plans, read_catalogue("data/objects"), p.enhanced_examples, Path(examples))
     atomic_write_json("reports/scenes.json", result.summary)
 
 

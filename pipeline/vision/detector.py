@@ -51,7 +51,9 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
         extra["pretrained"] = str(load_weights(params.weights))
     start = time.perf_counter()
     model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
-                workers=params.workers, patience=params.patience, optimizer=params.optimizer, lr0=params.lr0, mosaic=params.mosaic,
+                nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,
+                workers=params.workers, patience=params.patience, optimizer=params.optimizer, lr0=params.lr0,
+                mosaic=params.mosaic,
                 close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
                 project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
                 verbose=False, **extra)

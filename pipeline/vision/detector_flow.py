@@ -10,7 +10,6 @@ import cv2
 
 from pipeline.errors import ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
-from pipeline.vision.dataset import SPLITS
 from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
 from pipeline.vision.enhance import enhance
 from pipeline.vision.params import DetectorParams
@@ -29,7 +28,7 @@ def detector_flow(data_yaml: str, params: DetectorParams, seed: int, run_dir: st
     data = Path(data_yaml)
     if not data.is_file():
         raise ConfigError(f"{data}: no YOLO dataset (run `dvc repro scenes`)")
-    images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in SPLITS}
+    images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in ("train", "val", "test")}
     if not images["train"] or not images["val"]:
         raise ConfigError(f"{data.parent}: the train and val splits need images, found {images}")
     logger.info("training %s on %d images (imgsz %d, %d epochs, %s)", params.model, images["train"],

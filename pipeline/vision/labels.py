@@ -17,7 +17,7 @@ def mask_polygon(mask: np.ndarray, min_area: float = 2.0) -> np.ndarray | None:
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     pieces = []
     for contour in contours:
-        if cv2.contourArea(contour) < min_area and len(contour) < 3:
+        if cv2.contourArea(contour) < min_area or len(contour) < 3:
             continue
         simple = cv2.approxPolyDP(contour, 0.7, closed=True).reshape(-1, 2)
         if len(simple) >= 3:
@@ -26,6 +26,9 @@ def mask_polygon(mask: np.ndarray, min_area: float = 2.0) -> np.ndarray | None:
         return None
     if len(pieces) == 1:
         return pieces[0]
+    from pipeline.vision.offline import offline_ultralytics
+
+    offline_ultralytics()   # before ultralytics is first imported (it checks the network on import)
     from ultralytics.data.converter import merge_multi_segment
 
     pieces.sort(key=lambda c: -cv2.contourArea(c.astype(np.float32)))

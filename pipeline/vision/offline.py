@@ -10,7 +10,7 @@ Every place ultralytics 8.4 would reach the network, and what turns it off:
   DejaVuSans) placed where ultralytics looks first, ``<config dir>/Ultralytics/Arial.ttf``;
 - pip auto-install of missing requirements: ``YOLO_AUTOINSTALL=false``;
 - the AMP self-check on CUDA, which downloads yolo26n.pt as a reference
-  (``checks.check_amp``): skipped; AMP stays on (set ``amp`` off in training to disable);
+  (``checks.check_amp``): replaced by its outcome without the comparison, AMP on CUDA;
 - weights: only a local file is ever loaded (``load_weights``); a bare name such as
   ``yolo11n-seg.pt`` would be a download and is refused.
 
@@ -53,7 +53,8 @@ def offline_ultralytics(config_dir: Path = CONFIG_DIR) -> None:
                      "runs_dir": str(config_dir / "runs")})
     if getattr(trainer.check_amp, "__name__", "") != "_amp_without_download":
         def _amp_without_download(model, *args, **kwargs) -> bool:
-            return True   # skip the reference-model comparison; keep AMP on
+            # ultralytics' answer without its reference-model comparison: AMP on CUDA only
+            return next(model.parameters()).device.type == "cuda"
 
         trainer.check_amp = _amp_without_download
         checks.check_amp = _amp_without_download

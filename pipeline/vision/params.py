@@ -42,9 +42,6 @@ class ScenesParams:
     drop_area: float
     drop_wave_size: int
     drop_wave_s: float
-    drop_area: float
-    drop_wave_size: int
-    drop_wave_s: float
     physics_hz: int
     settle_s: float
     settle_max_s: float
@@ -73,6 +70,8 @@ class DetectorParams:
     epochs: int
     imgsz: int
     batch: int
+    nominal_batch: int
+    warmup_epochs: float
     workers: int
     patience: int
     optimizer: str
@@ -86,7 +85,7 @@ class DetectorParams:
 CHECKS: dict[tuple[str, str], tuple[Any, str]] = {
     ("scenes", "scenes"): (lambda v: v >= 1, ">= 1"),
     ("scenes", "views_per_scene"): (lambda v: v >= 1, ">= 1"),
-    ("scenes", "objects_per_scene"): (lambda v: v >= 1, ">= 1"),
+    ("scenes", "objects_per_scene"): (lambda v: 1 <= v <= 254, "in [1, 254] (8-bit instance maps)"),
     ("scenes", "image_width"): (lambda v: v >= 32, ">= 32"),
     ("scenes", "image_height"): (lambda v: v >= 32, ">= 32"),
     ("scenes", "tray_mm"): (lambda v: len(v) == 3 and min(v) > 0, "[length, width, wall height] > 0"),
@@ -96,6 +95,8 @@ CHECKS: dict[tuple[str, str], tuple[Any, str]] = {
     ("scenes", "drop_wave_s"): (lambda v: v >= 0, ">= 0"),
     ("scenes", "physics_hz"): (lambda v: v >= 60, ">= 60"),
     ("scenes", "settle_s"): (lambda v: v > 0, "> 0"),
+    ("scenes", "rest_speed_mm_s"): (lambda v: v > 0, "> 0"),
+    ("scenes", "enhanced_examples"): (lambda v: v >= 0, ">= 0"),
     ("scenes", "contact_offset_mm"): (lambda v: v > 0, "> 0"),
     ("scenes", "support_normal_deg"): (lambda v: 0 < v < 90, "in (0, 90)"),
     ("scenes", "colour_jitter"): (lambda v: 0 <= v <= 1, "in [0, 1]"),
@@ -114,8 +115,11 @@ CHECKS: dict[tuple[str, str], tuple[Any, str]] = {
     ("detector", "epochs"): (lambda v: v >= 1, ">= 1"),
     ("detector", "imgsz"): (lambda v: v >= 32 and v % 32 == 0, "a multiple of 32"),
     ("detector", "batch"): (lambda v: v >= 1, ">= 1"),
+    ("detector", "nominal_batch"): (lambda v: v >= 1, ">= 1"),
+    ("detector", "warmup_epochs"): (lambda v: v >= 0, ">= 0"),
     ("detector", "workers"): (lambda v: v >= 0, ">= 0"),
     ("detector", "optimizer"): (lambda v: v in ("SGD", "AdamW", "Adam", "auto"), "SGD, AdamW, Adam or auto"),
+    ("detector", "mosaic"): (lambda v: 0 <= v <= 1, "in [0, 1]"),
     ("detector", "lr0"): (lambda v: v > 0, "> 0"),
     ("detector", "device"): (lambda v: _device_ok(v), "cpu, or cuda[:N] on a machine with CUDA"),
 }
@@ -141,8 +145,16 @@ def _section(params: Params, key: str, cls: type) -> Any:
     return section
 
 
+def _require(ok: bool, message: str) -> None:
+    if not ok:
+        raise ConfigError(f"params: {message}")
+
+
 def scenes_params(params: Params) -> ScenesParams:
-    return _section(params, "scenes", ScenesParams)
+    p = _section(params, "scenes", ScenesParams)
+    _require(p.val_fraction + p.test_fraction < 1, "scenes.val_fraction + scenes.test_fraction must be < 1")
+    _require(p.settle_max_s >= p.settle_s, "scenes.settle_max_s must be >= scenes.settle_s")
+    return p
 
 
 def detector_params(params: Params) -> DetectorParams:

@@ -1,9 +1,11 @@
 """One stacked scene in SAPIEN: a tray, objects dropped into it and settled, rendered views.
 
-``StackedScene(studio, plan, classes, objects_dir, params)`` builds the tray;
-``settle()`` drops the plan's objects into it in waves, from random poses above the pile,
-and runs physics until they rest; ``support()`` reads which object lies on which from the contacts; ``render(rng)``
-takes one randomised view (camera, lights) and returns a :class:`View`.
+``StackedScene(studio, plan, classes, objects_dir, params)`` builds the tray in a fresh
+physics world of its own; ``settle()`` drops the plan's objects into it in waves, from
+random poses above the pile, and runs physics until they rest; ``support()`` reads which
+object lies on which from the contacts; ``render(rng)`` shows visual copies of the settled
+objects in the process's :class:`Studio` (render scene, camera, light) and takes one
+randomised view (camera, lights), a :class:`View`.
 
 Units: metres and SAPIEN's world frame (z up, tray floor at z = 0, tray centred on the
 origin, its length along x). Images are ``height x width``.
@@ -22,6 +24,7 @@ from pipeline.vision.objects import read_pieces
 from pipeline.vision.shapes import MATERIALS
 
 MM = 1e-3
+TRAY_THICKNESS = 0.03   # m, floor and walls (thick: small fast parts must not tunnel through)
 
 
 @dataclass(frozen=True)
@@ -73,84 +76,113 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> list[float]:
 
 
 class Studio:
-    """The SAPIEN scene, floor, camera and light that every stacked scene of a process
+    """The render scene, floor, camera and light that every stacked scene of a process
     reuses: a new ``sapien.Scene`` and camera cost seconds of pipeline set-up on the CPU
-    renderer, while swapping the actors in one scene costs milliseconds."""
+    renderer, while swapping the visual actors in one scene costs milliseconds. Physics
+    never runs here (each stacked scene has a fresh physics world of its own)."""
 
     def __init__(self, params: ScenesParams):
         import sapien
 
-        sapien.physx.set_shape_config(contact_offset=params.contact_offset_mm * MM, rest_offset=0.0)
         self.scene = sapien.Scene()
-        self.scene.set_timestep(1.0 / params.physics_hz)
         self.floor_material = sapien.render.RenderMaterial(base_color=[0.6, 0.6, 0.6, 1.0], roughness=0.9)
-        self.scene.add_ground(-0.01, render_material=self.floor_material)
+        self.scene.add_ground(-TRAY_THICKNESS, render_material=self.floor_material)
         self.camera = self.scene.add_camera("camera", params.image_width, params.image_height,
                                             np.deg2rad(params.camera.fovy_deg), 0.05, 3.0)
+        half = max(params.tray_mm) * MM   # the shadow map covers the tray, not SAPIEN's default 10 m
         self.light = self.scene.add_directional_light([0, 0, -1], [1, 1, 1], shadow=params.shadows,
+                                                      shadow_scale=half, shadow_near=-1.0, shadow_far=1.0,
                                                       shadow_map_size=1024)
 
 
 class StackedScene:
-    """One :class:`ScenePlan` built in a :class:`Studio`; see the module docstring. Call
-    :meth:`clear` when done, before the studio builds the next scene."""
+    """One :class:`ScenePlan`: its own physics world (fresh, so the same plan settles the
+    same whatever was simulated before in the process), and visual copies of the settled
+    objects in a :class:`Studio` to render. Call :meth:`clear` when done, before the studio
+    shows the next scene."""
 
     def __init__(self, studio: Studio, plan: ScenePlan, classes: list[ObjectClass], objects_dir: Path,
                  params: ScenesParams):
+        import sapien
+
         self.plan = plan
         self.params = params
         self.rng = np.random.default_rng(plan.seed)
-        self.scene, self.camera, self.light = studio.scene, studio.camera, studio.light
+        sapien.physx.set_shape_config(contact_offset=params.contact_offset_mm * MM, rest_offset=0.0)
+        self.physics = sapien.Scene(systems=[sapien.physx.PhysxCpuSystem()])
+        self.physics.set_timestep(1.0 / params.physics_hz)
+        self.physics.add_ground(-TRAY_THICKNESS, render=False)
+        self.studio = studio
+        self.camera, self.light = studio.camera, studio.light
         self.classes = [classes[c] for c in plan.class_ids]
         self._objects_dir = Path(objects_dir)
         self._pieces = {c.id: read_pieces(self._objects_dir / c.collision_mesh) for c in self.classes}
         studio.floor_material.set_base_color([*self.rng.uniform(0.3, 0.9, size=3), 1.0])
         self._build_tray()
         self._radii = [float(np.linalg.norm(c.size_mm)) / 2 * MM for c in self.classes]
-        self.actors: list = [None] * len(self.classes)   # built as they are dropped (settle)
+        self._materials = [self._render_material(c) for c in self.classes]
+        self.actors: list = [None] * len(self.classes)    # physics bodies, built as they are dropped (settle)
+        self._visuals: list = []                          # their copies in the studio (render)
 
     def clear(self) -> None:
         """Remove this scene's tray and objects from the studio."""
-        for actor in [self.tray, *self.actors]:
+        for actor in [self._tray_visual, *self._visuals]:
             if actor is not None:
-                self.scene.remove_entity(actor)
-        self.actors = []
+                self.studio.scene.remove_entity(actor)
+        self._visuals = []
 
     # ---- building -----------------------------------------------------------------
     def _build_tray(self) -> None:
         import sapien
 
         length, width, wall = (x * MM for x in self.params.tray_mm)
-        t = 0.03  # wall and floor thickness (thick: small fast parts must not tunnel through)
+        t = TRAY_THICKNESS
         colour = self.rng.uniform(0.15, 0.85, size=3)
         material = sapien.render.RenderMaterial(base_color=[*colour, 1.0], roughness=0.8)
-        builder = self.scene.create_actor_builder()
         parts = [((length / 2 + t, width / 2 + t, t / 2), (0, 0, -t / 2)),
                  ((t / 2, width / 2 + t, wall / 2), (length / 2 + t / 2, 0, wall / 2)),
                  ((t / 2, width / 2 + t, wall / 2), (-length / 2 - t / 2, 0, wall / 2)),
                  ((length / 2 + t, t / 2, wall / 2), (0, width / 2 + t / 2, wall / 2)),
                  ((length / 2 + t, t / 2, wall / 2), (0, -width / 2 - t / 2, wall / 2))]
+        solid = self.physics.create_actor_builder()
+        visual = self.studio.scene.create_actor_builder()
         for half, centre in parts:
-            builder.add_box_collision(sapien.Pose(centre), half_size=half)
-            builder.add_box_visual(sapien.Pose(centre), half_size=half, material=material)
-        self.tray = builder.build_static(name="tray")
+            solid.add_box_collision(sapien.Pose(centre), half_size=half)
+            visual.add_box_visual(sapien.Pose(centre), half_size=half, material=material)
+        self.tray = solid.build_static(name="tray")
+        self._tray_visual = visual.build_static(name="tray")
+
+    def _render_material(self, c: ObjectClass):
+        import sapien
+
+        base, _ = MATERIALS[c.material]
+        jitter = self.params.colour_jitter
+        colour = np.clip(np.asarray(base) + self.rng.uniform(-jitter, jitter, size=3), 0, 1)
+        metallic = 0.8 if "steel" in c.material or c.material in ("brass", "aluminium", "lead") else 0.0
+        return sapien.render.RenderMaterial(base_color=[*colour, 1.0], metallic=metallic,
+                                            roughness=float(self.rng.uniform(0.3, 0.7)))
 
     def _build_object(self, k: int, c: ObjectClass):
         import sapien
 
-        base, density = MATERIALS[c.material]
-        jitter = self.params.colour_jitter
-        colour = np.clip(np.asarray(base) + self.rng.uniform(-jitter, jitter, size=3), 0, 1)
-        metallic = 0.8 if "steel" in c.material or c.material in ("brass", "aluminium", "lead") else 0.0
-        material = sapien.render.RenderMaterial(base_color=[*colour, 1.0], metallic=metallic,
-                                                roughness=float(self.rng.uniform(0.3, 0.7)))
         friction = sapien.physx.PhysxMaterial(static_friction=0.8, dynamic_friction=0.6, restitution=0.0)
-        builder = self.scene.create_actor_builder()
+        builder = self.physics.create_actor_builder()
         builder.add_multiple_convex_collisions_from_file(str(self._objects_dir / c.collision_mesh),
-                                                         material=friction, density=density)
-        builder.add_visual_from_file(str(self._objects_dir / c.visual_mesh), material=material)
-        actor = builder.build(name=f"{k}:{c.name}")
-        return actor
+                                                         material=friction, density=MATERIALS[c.material][1])
+        return builder.build(name=f"{k}:{c.name}")
+
+    def _show(self) -> None:
+        """Put a visual copy of every object in the studio at its settled pose (once)."""
+        if self._visuals:
+            return
+        for k, (actor, c) in enumerate(zip(self.actors, self.classes, strict=True)):
+            if actor is None:
+                self._visuals.append(None)
+                continue
+            builder = self.studio.scene.create_actor_builder()
+            builder.add_visual_from_file(str(self._objects_dir / c.visual_mesh), material=self._materials[k])
+            builder.set_initial_pose(actor.pose)
+            self._visuals.append(builder.build_static(name=f"{k}:{c.name}"))
 
     def _drop_wave(self, wave: list[int]) -> None:
         """Place the objects ``wave`` above the middle ``drop_area`` of the tray at random
@@ -204,24 +236,24 @@ class StackedScene:
         for start in range(0, len(order), size):
             self._drop_wave(order[start:start + size])
             for _ in range(wave_steps):
-                self.scene.step()
+                self.physics.step()
             step += wave_steps
         steps_min = step + int(self.params.settle_s * self.params.physics_hz)
         steps_max = step + int(self.params.settle_max_s * self.params.physics_hz)
         rested = False
         while step < steps_max:
             for _ in range(60):
-                self.scene.step()
+                self.physics.step()
             step += 60
             if step >= steps_min and self._max_speed() < self.params.rest_speed_mm_s * MM:
                 rested = True
                 break
         removed = [k for k, a in enumerate(self.actors) if a is not None and not self._inside(a)]
         for k in removed:
-            self.scene.remove_entity(self.actors[k])
+            self.physics.remove_entity(self.actors[k])
             self.actors[k] = None
         if removed:
-            self.scene.step()  # refresh the contact list: it still names the removed bodies
+            self.physics.step()  # refresh the contact list: it still names the removed bodies
         return {"seconds": step / self.params.physics_hz, "rested": rested, "removed": removed}
 
     def _bodies(self):
@@ -249,12 +281,11 @@ class StackedScene:
         """``(i, j)`` for every object i that lies on object j: they touch, the contact
         normal is within ``support_normal_deg`` of vertical, and i's centre of mass is the
         higher one."""
-        bodies = self._bodies()
-        index = {id(b): k for k, b in enumerate(bodies) if b is not None}
+        index = {a.per_scene_id: k for k, a in enumerate(self.actors) if a is not None}
         cos_limit = np.cos(np.deg2rad(self.params.support_normal_deg))
         pairs: set[tuple[int, int]] = set()
-        for contact in self.scene.get_contacts():
-            a, b = (index.get(id(body)) for body in contact.bodies)
+        for contact in self.physics.get_contacts():
+            a, b = (index.get(body.entity.per_scene_id) for body in contact.bodies)
             if a is None or b is None or a == b:
                 continue
             for point in contact.points:
@@ -290,24 +321,27 @@ class StackedScene:
         ambient = float(rng.uniform(*lights.ambient))
         intensity = float(rng.uniform(*lights.intensity))
         direction = np.array([*rng.uniform(-0.6, 0.6, size=2), -1.0])
-        self.scene.set_ambient_light([ambient] * 3)
+        self._show()
+        scene = self.studio.scene
+        scene.set_ambient_light([ambient] * 3)
         self.light.set_color([intensity] * 3)
         self.light.entity.set_pose(sapien.Pose([0, 0, 1], look_at(np.zeros(3), direction, np.array([0, 1, 0]))))
 
-        self.scene.update_render()
+        scene.update_render()
         self.camera.take_picture()
         rgb = (np.clip(self.camera.get_picture("Color")[..., :3], 0, 1) * 255).astype(np.uint8)
         position = self.camera.get_picture("Position")
         depth_mm = np.clip(-position[..., 2] * 1000, 0, 65535).astype(np.uint16)
         entity_ids = self.camera.get_picture("Segmentation")[..., 1]
         instances = np.full(entity_ids.shape, -1, dtype=np.int16)
-        for k, actor in enumerate(self.actors):
-            if actor is not None:
-                instances[entity_ids == actor.per_scene_id] = k
+        for k, visual in enumerate(self._visuals):
+            if visual is not None:
+                instances[entity_ids == visual.per_scene_id] = k
         intrinsic = self.camera.get_intrinsic_matrix()
         extrinsic = self.camera.get_extrinsic_matrix()
         amodal = [np.zeros(instances.shape, bool) if a is None else
-                  silhouette(self._pieces[c.id], a.pose.to_transformation_matrix(), intrinsic, extrinsic, instances.shape)
+                  silhouette(self._pieces[c.id], a.pose.to_transformation_matrix(), intrinsic, extrinsic,
+                             instances.shape)
                   for a, c in zip(self.actors, self.classes, strict=True)]
         return View(rgb, depth_mm, instances, amodal, intrinsic, extrinsic,
                     {"ambient": ambient, "intensity": intensity, "direction": [float(x) for x in direction],

@@ -17,7 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.errors import ConfigError
+from pipeline.errors import AssemMateError, ConfigError
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
 from pipeline.vision.dataset import SPLITS, data_yaml, make_layout, plan_scenes, render_scene
@@ -27,6 +27,10 @@ from pipeline.vision.scene import ScenePlan, Studio
 from pipeline.vision.vulkan import ensure_vulkan
 
 _STUDIO: Studio | None = None   # one per worker process
+
+
+class SceneRenderError(AssemMateError):
+    """Rendering a scene failed in a worker, retries included."""
 
 
 def _render_chunk(plans: list[ScenePlan], classes: list[ObjectClass], objects_dir: str, params: ScenesParams,
@@ -92,13 +96,14 @@ def _products(classes: list[ObjectClass], wanted: list[str] | None) -> list[str]
     return wanted
 
 
-def _throughput(timings: list[dict], images: int, views: int) -> dict:
-    """Images a second over the whole run after each worker's first scene (shader warm-up)."""
+def _throughput(timings: list[dict], views: int) -> dict:
+    """Images a second, all workers together, over the scenes started once every worker had
+    finished its first scene (the shader warm-up)."""
     first_end: dict[int, float] = {}
     for t in sorted(timings, key=lambda t: t["end"]):
         first_end.setdefault(t["pid"], t["end"])
     warm = max(first_end.values())
-    after = [t for t in timings if t["end"] > warm]
+    after = [t for t in timings if t["end"] - t["build_s"] - t["settle_s"] - t["render_s"] >= warm - 1e-6]
     span = max((t["end"] for t in after), default=warm) - warm
     return {"workers_seen": len(first_end),
             "images_per_second": round(len(after) * views / span, 3) if span > 0 else None,
@@ -125,7 +130,13 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str) -> 
     with _workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
         futures = [runner.submit(task, {"plans": chunk, "classes": quote(classes), "objects_dir": objects_dir,
                                         "params": params, "out": out}) for chunk in chunks]
-        timings = [t for chunk in results(futures, "scene tasks") for t in chunk]
+        try:
+            timings = [t for chunk in results(futures, "scene tasks") for t in chunk]
+        except AssemMateError:
+            raise
+        except Exception as e:   # a SAPIEN error or a crashed worker, after its retries
+            raise SceneRenderError(f"scene rendering failed after {params.retries} retries: "
+                                   f"{type(e).__name__}: {e}") from None
     summary = summarise(Path(out), plans, classes, params, timings)
     summary["seconds"] = round(time.perf_counter() - start, 2)
     return ScenesResult(summary, plans)
@@ -153,7 +164,7 @@ def summarise(out: Path, plans: list[ScenePlan], classes: list[ObjectClass], par
         "mean_visible_fraction": round(float(np.mean(visible)), 3),
         "objects_removed": sum(len(a["settle"]["removed"]) for a in annotations),
         "scenes_not_rested": sum(not a["settle"]["rested"] for a in annotations),
-        **_throughput(timings, images, params.views_per_scene),
+        **_throughput(timings, params.views_per_scene),
     }
 
 

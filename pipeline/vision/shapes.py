@@ -189,7 +189,8 @@ def spool(name: str) -> Pieces:
     size = _first(name, 10.0, 6, 20)
     pieces: Pieces = []
     z = 0.0
-    for radius, length in [(size / 2, size), (size / 4, size * 0.8), (size / 2, size), (size / 4, size * 0.8), (size / 2, size)]:
+    land, neck = (size / 2, size), (size / 4, size * 0.8)
+    for radius, length in [land, neck, land, neck, land]:
         pieces += p.cylinder(radius, length, z0=z)
         z += length
     return pieces
@@ -220,9 +221,11 @@ def open_end_wrench(name: str) -> Pieces:
     size = _first(name, 17.0, 8, 46)
     length, jaw = 5 * size + 80, size + 10
     thick = max(4.0, size / 4)
+    prong = (jaw * 0.6, (jaw - size) / 2, thick)
+    offset = (size + (jaw - size) / 2) / 2      # prong centre off the axis
     return (p.box((length, 0.6 * size, thick), (length / 2, 0, thick / 2))
-            + p.box((jaw * 0.6, (jaw - size) / 2, thick), (length + jaw * 0.3, (size + (jaw - size) / 2) / 2, thick / 2))
-            + p.box((jaw * 0.6, (jaw - size) / 2, thick), (length + jaw * 0.3, -(size + (jaw - size) / 2) / 2, thick / 2)))
+            + p.box(prong, (length + jaw * 0.3, offset, thick / 2))
+            + p.box(prong, (length + jaw * 0.3, -offset, thick / 2)))
 
 
 def crowfoot(name: str) -> Pieces:
@@ -311,7 +314,8 @@ def pick(name: str) -> Pieces:
 
 
 def marker(name: str) -> Pieces:
-    return p.moved(p.cylinder(7.0, 120.0), (0, 0, 7.0), rotate_to_x=True) + p.moved(p.cylinder(7.8, 30.0), (110, 0, 7.0), rotate_to_x=True)
+    return (p.moved(p.cylinder(7.0, 120.0), (0, 0, 7.0), rotate_to_x=True)
+            + p.moved(p.cylinder(7.8, 30.0), (110, 0, 7.0), rotate_to_x=True))
 
 
 def mandrel(name: str) -> Pieces:

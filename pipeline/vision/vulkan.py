@@ -46,8 +46,12 @@ def ensure_vulkan() -> str:
 
     Raises :class:`RenderDeviceError` with what to install when none works.
     """
-    if os.environ.get("VK_ICD_FILENAMES"):
-        return os.environ["VK_ICD_FILENAMES"]
+    chosen = os.environ.get("VK_ICD_FILENAMES")
+    if chosen:
+        if _renders(Path(chosen)):
+            return chosen
+        raise RenderDeviceError(f"SAPIEN cannot render with VK_ICD_FILENAMES={chosen}; unset it to let the "
+                                "stage find a working driver")
     for icd in _icd_files():
         if _renders(icd):
             os.environ["VK_ICD_FILENAMES"] = str(icd)

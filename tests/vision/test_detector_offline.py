@@ -40,6 +40,12 @@ def _synthetic_dataset(root, images_per_split: int = 6):
     return data
 
 
+def _params(weights):
+    return DetectorParams(model="yolo11n-seg.yaml", weights=weights, epochs=1, imgsz=64, batch=4, nominal_batch=4,
+                          warmup_epochs=0.0, workers=0, patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0,
+                          close_mosaic=0, device="cpu")
+
+
 @pytest.fixture
 def no_network(monkeypatch):
     """Every socket connection and name lookup fails, and is recorded."""
@@ -65,8 +71,7 @@ def no_network(monkeypatch):
 def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_network, monkeypatch):
     monkeypatch.chdir(tmp_path)                      # settings, font and runs go under ./.cache
     data = _synthetic_dataset(tmp_path / "dataset")
-    params = DetectorParams(model="yolo11n-seg.yaml", weights=None, epochs=1, imgsz=64, batch=4, workers=0,
-                            patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0, close_mosaic=0, device="cpu")
+    params = _params(weights=None)
     run = tmp_path / "runs" / "train"
     result = train_detector(data, params, seed=0, run_dir=run)
     curve = training_curve(run)
@@ -91,8 +96,7 @@ def test_weights_to_fine_tune_from_must_be_a_local_file(tmp_path, monkeypatch):
     from pipeline.errors import ConfigError
 
     monkeypatch.chdir(tmp_path)
-    params = DetectorParams(model="yolo11n-seg.yaml", weights="yolo11n-seg.pt", epochs=1, imgsz=64, batch=4,
-                            workers=0, patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0, close_mosaic=0, device="cpu")
+    params = _params(weights="yolo11n-seg.pt")
     with pytest.raises(ConfigError, match="never downloaded"):
         train_detector(tmp_path / "data.yaml", params, seed=0, run_dir=tmp_path / "run")
 

@@ -85,3 +85,22 @@ def test_a_rendered_scene_writes_consistent_labels_and_annotations(studio, param
         assert class_id == annotation["objects"][record["object"]]["class_id"]
         iou = (mask & truth).sum() / (mask | truth).sum()
         assert iou > 0.75, (classes[class_id].name, iou)
+
+
+def test_a_scene_settles_the_same_in_a_fresh_and_in_a_used_studio(params, objects_dir):
+    """The process-pool worker a scene lands in does not change it (determinism by seed)."""
+    classes = read_catalogue(objects_dir)
+    p = dataclasses.replace(params, objects_per_scene=6)
+    first, second = plan_scenes(classes, ["HTRV16M_B0A"], dataclasses.replace(p, scenes=2), seed=5)
+
+    def settled(studio, plans):
+        for plan in plans:
+            scene = StackedScene(studio, plan, classes, objects_dir, p)
+            scene.settle()
+            poses = scene.poses()
+            scene.clear()
+        return poses
+
+    used = settled(Studio(p), [first, second])     # `second` after another scene
+    fresh = settled(Studio(p), [second])            # `second` alone
+    assert used == fresh

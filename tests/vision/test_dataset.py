@@ -1,0 +1,68 @@
+"""Scene plans, splits, the throughput figure and the Vulkan driver search."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from pipeline.config import load_params
+from pipeline.errors import ConfigError
+from pipeline.vision import vulkan
+from pipeline.vision.catalogue import product_family, read_catalogue
+from pipeline.vision.dataset import plan_scenes
+from pipeline.vision.params import scenes_params
+from pipeline.vision.scene_flow import _throughput
+
+
+@pytest.fixture(scope="module")
+def params():
+    return scenes_params(load_params())
+
+
+def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
+    classes = read_catalogue(objects_dir)
+    p = dataclasses.replace(params, scenes=20, val_fraction=0.15, test_fraction=0.15, objects_per_scene=22)
+    plans = plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=0)
+    assert [pl.split for pl in plans].count("test") == 3 and [pl.split for pl in plans].count("val") == 3
+    assert [pl.family for pl in plans[:2]] == ["CV", "HTRV"]          # products in turn
+    for plan in plans:
+        assert len(plan.class_ids) == 22
+        assert all(any(product_family(x) == plan.family for x in classes[c].products) for c in plan.class_ids)
+    cv01s = {c.id for c in classes if "CV01S" in c.products}
+    assert cv01s <= set(plans[0].class_ids)                          # all of its own objects, then its family's
+    assert plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=0) == plans                  # seeded
+    assert plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=1) != plans
+
+
+def test_split_fractions_that_leave_no_training_scene_are_refused(params):
+    raw = load_params()
+    bad = dataclasses.replace(raw, extra={**raw.extra, "scenes": {**raw.extra["scenes"], "val_fraction": 0.5,
+                                                                    "test_fraction": 0.5}})
+    with pytest.raises(ConfigError, match="val_fraction"):
+        scenes_params(bad)
+    worse = dataclasses.replace(raw, extra={**raw.extra, "scenes": {**raw.extra["scenes"], "objects_per_scene": 300}})
+    with pytest.raises(ConfigError, match="objects_per_scene"):
+        scenes_params(worse)
+
+
+def test_throughput_counts_only_scenes_started_after_the_warm_up():
+    # two workers; each first scene ends at 10 and 12 (warm-up); later scenes take 1 s each
+    def scene(pid, start, end):
+        return {"pid": pid, "end": end, "build_s": 0.0, "settle_s": 0.0, "render_s": end - start, "views": 4}
+
+    timings = [scene(1, 0, 10), scene(2, 0, 12), scene(1, 10, 12.5),     # started before the warm-up ended
+               scene(1, 12.5, 13.5), scene(2, 12, 13), scene(2, 13, 14)]
+    figures = _throughput(timings, views=4)
+    assert figures["workers_seen"] == 2
+    assert figures["images_per_second"] == pytest.approx(3 * 4 / (14 - 12))
+
+
+def test_no_working_vulkan_driver_is_one_clear_error(monkeypatch):
+    monkeypatch.delenv("VK_ICD_FILENAMES", raising=False)
+    monkeypatch.setattr(vulkan, "_icd_files", lambda: [])
+    with pytest.raises(vulkan.RenderDeviceError, match="mesa-vulkan-drivers"):
+        vulkan.ensure_vulkan()
+    monkeypatch.setenv("VK_ICD_FILENAMES", "/nowhere/broken_icd.json")
+    with pytest.raises(vulkan.RenderDeviceError, match="unset it"):
+        vulkan.ensure_vulkan()
