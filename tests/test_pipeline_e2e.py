@@ -149,6 +149,8 @@ def test_vision_stages_render_scenes_and_train_the_detector_offline(clone):
     shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
     files = {f for rev in shown.values() for f in rev.get("data", {})}
     assert {"reports/scenes.json", "reports/detector.json", "reports/objects.json"} <= files
+    # training wrote nothing into its input (data/scenes): every stage is still up to date
+    assert "changed" not in run(["dvc", "status", "detector"], clone).stdout
 
 
 def test_bad_document_fails_without_partial_output(clone):

@@ -37,6 +37,23 @@ def _names(data_yaml: Path) -> dict[int, str]:
     return {int(k): str(v) for k, v in yaml.safe_load(data_yaml.read_text())["names"].items()}
 
 
+def scratch_dataset(data_yaml: Path, scratch: Path) -> Path:
+    """A view of the dataset in ``scratch`` (replaced) whose files link to the originals, and
+    its data.yaml. ultralytics writes label caches (``labels/<split>.cache``) beside the
+    labels; through this view they land in ``scratch``, never in the stage's input."""
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    source = data_yaml.parent.resolve()
+    for kind in ("images", "labels"):
+        for split_dir in sorted(p for p in (source / kind).iterdir() if p.is_dir()):
+            target = scratch / kind / split_dir.name
+            target.mkdir(parents=True)
+            for file in sorted(split_dir.iterdir()):
+                (target / file.name).symlink_to(file)
+    shutil.copyfile(data_yaml, scratch / "data.yaml")
+    return scratch / "data.yaml"
+
+
 def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path) -> dict:
     """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best"}`` where
     ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val)."""
@@ -45,10 +62,11 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
 
     if run_dir.exists():
         shutil.rmtree(run_dir)
-    model = YOLO(params.model, task="segment")
     extra: dict[str, Any] = {}
     if params.weights:
         extra["pretrained"] = str(load_weights(params.weights))
+    data_yaml = scratch_dataset(data_yaml, run_dir.with_name(run_dir.name + "_dataset"))
+    model = YOLO(params.model, task="segment")
     start = time.perf_counter()
     model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
                 nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,
@@ -135,6 +153,7 @@ def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams,
     offline_ultralytics()
     from ultralytics import YOLO
 
+    data_yaml = scratch_dataset(data_yaml, out_dir.with_name(out_dir.name + "_dataset"))
     model = YOLO(str(checkpoint))
     metrics = model.val(data=str(data_yaml.resolve()), split=split, imgsz=params.imgsz, batch=params.batch,
                         device=params.device, plots=False, verbose=False, project=str(out_dir.parent.resolve()),

@@ -88,6 +88,7 @@ def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_netw
     for d in detections:                             # an untrained net may find nothing; shapes must hold
         assert d.mask.shape == (SIZE, SIZE) and d.name in ("Disc", "Square")
     assert result["epochs"] == 1
+    assert not list((tmp_path / "dataset").rglob("*.cache"))   # the stage's input is left as it was
     assert no_network == []                          # not one connection or lookup was tried
     assert (tmp_path / ".cache" / "ultralytics" / "Ultralytics" / "Arial.ttf").is_file()
 
