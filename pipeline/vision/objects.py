@@ -3,8 +3,7 @@
 Per class id NNN, in metres: ``NNN_collision.obj`` holds one named object group
 (``o piece_K``) per convex piece, which SAPIEN and ManiSkill load as one convex collision
 shape a group (``add_multiple_convex_collisions_from_file``, no decomposition needed);
-``NNN_visual.obj`` is the same surface as one mesh (one draw call: rendering many small
-groups is ~20x slower on the CPU's lavapipe).
+``NNN_visual.obj`` is the same surface as one mesh, what the renderer draws.
 """
 
 from __future__ import annotations
