@@ -17,8 +17,9 @@ test: setup   ## the whole test suite, slow end-to-end tests included (what CI r
 test-fast: setup  ## skip the slow end-to-end tests
 	$(VENV)/python -m pytest -q -m "not slow"
 
-bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); scene synthesis (>= 2 images/s)
+bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); scene synthesis (>= 2 images/s); grasp episode speed
 	$(VENV)/python benchmarks/stage_times.py --profile paper --stages ingest split qa
 	$(VENV)/python benchmarks/stage_times.py --profile none --stages text_encoder graph_encoder
 	$(VENV)/python benchmarks/qa_latency.py
 	$(VENV)/python benchmarks/scene_throughput.py
+	$(VENV)/python benchmarks/grasp_episodes.py

@@ -395,3 +395,41 @@ stages:
       - reports/detector_curve.csv:     # every column (losses, box and mask mAP) by epoch
           cache: false
           x: epoch
+
+  grasp:
+    cmd: python stages/grasp.py
+    deps:
+      - stages/grasp.py
+      - pipeline/grasping
+      - pipeline/vision/catalogue.py
+      - pipeline/vision/detector.py
+      - pipeline/vision/enhance.py
+      - pipeline/vision/offline.py
+      - pipeline/vision/params.py
+      - pipeline/vision/scene.py
+      - pipeline/vision/scene_flow.py
+      - pipeline/vision/shapes.py
+      - pipeline/vision/vulkan.py
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - data/objects
+      - data/scenes
+      - models/detector
+      - reports/predictions/test.json
+    params:
+      - seed
+      - grasp
+      - scenes.tray_mm
+      - scenes.image_width
+      - scenes.image_height
+      - scenes.camera.fovy_deg
+      - scenes.support_normal_deg
+      - scenes.colour_jitter
+    outs:
+      - reports/grasp:
+          cache: false
+    metrics:
+      - reports/grasp_metrics.json:
+          cache: false

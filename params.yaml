@@ -164,3 +164,53 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
   mosaic: 1.0                # mosaic augmentation probability
   close_mosaic: 5            # last epochs without mosaic
   device: cpu                # cpu | cuda[:N]
+
+grasp:                       # stage grasp: QA answers -> grasp plans run by a Panda in ManiSkill
+  robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with
+                             # working linked fingers here (docs/grasping.md)
+  sim_backend: physx_cpu     # physx_cpu | physx_cuda (ManiSkill's GPU backend; the detector then runs on CUDA too)
+  sim_hz: 100                # physics steps a second
+  control_hz: 20             # arm commands a second (pd_joint_pos)
+  contact_offset_mm: 2.0     # PhysX contact offset in the task
+  robot_base_xyz_m: [-0.55, 0.0, 0.0]   # the Panda's base, facing +x, beside the tray's short side
+  place_xyz_m: [-0.25, 0.3, 0.22]       # where picked objects are released, outside the tray and the camera's view
+  camera_height_m: 0.37      # overhead RGB-D camera above the tray centre (image as the scenes stage's)
+  lift_m: 0.12               # a pick lifts this far above the tray walls; held above them = grasp success
+  settle_s: 0.5              # simulated before the first picture (the scene's poses came from another simulator)
+  perception: [ground_truth, detector]   # simulator segmentation | the trained detector
+  planners: [geometric, oracle]          # geometric | mllm | oracle (the oracle runs with ground truth only)
+  detector_conf: 0.25        # detections below this confidence are ignored
+  max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
+  max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
+  cases:
+    single: 6                # single-hop planning cases (paper 10)
+    multi: 4                 # multi-hop planning cases (paper 10)
+    runs: 3                  # runs a case, each in another held-out scene (paper 10)
+    max_targets: 4           # a multi-hop answer's first targets kept
+    prefer_buried: true      # run a case in the scenes where its first target is most buried
+  gripper:                   # top-down grasps for the Panda hand (geometry from its collision shapes)
+    max_width_mm: 76         # the fingers open 80 mm
+    finger_depth_mm: [15, 8] # grip depths below the object's top tried, deepest first
+    finger_width_mm: 22
+    finger_thickness_mm: 16  # from the tip up to finger_step_mm ...
+    finger_step_mm: 15
+    finger_upper_thickness_mm: 26   # ... and above (the Panda finger's outer bend)
+    clearance_mm: 1.0
+    tip_below_tcp_mm: 9.5    # ManiSkill's panda_hand_tcp sits this far above the fingertips
+    floor_gap_mm: 0.3        # fingertips stop this far above the tray floor (washers are 1.6 mm thick)
+    max_contact_points: 400  # tolerated scene points in the open gripper's volume (pushing neighbours aside);
+                             # collision-free candidates always rank first
+    angles: 16               # closing directions tried
+    offsets: 5               # grasp centres along the object's long axis
+  occlusion:                 # the geometric planner's "lies on" estimate from masks and depth
+    border_px: 3
+    height_margin_mm: 4.0
+    min_overlap: 0.3
+  mllm:                      # the mllm planner (off unless planners lists it)
+    endpoint: null           # OpenAI-compatible base URL, e.g. http://127.0.0.1:8000/v1
+    model: ""
+    api_key_env: ASSEMMATE_MLLM_API_KEY   # environment variable with the key; never logged
+    timeout_s: 30
+    max_reply_bytes: 8192
+  workers: 2                 # parallel simulation processes (Prefect process pool)
+  frame_strips: 3            # episodes a setting drawn as frame strips into reports/grasp/

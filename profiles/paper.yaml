@@ -40,3 +40,8 @@ detector.batch: 32
 detector.workers: 8
 detector.close_mosaic: 10
 detector.device: cuda
+# The grasp evaluation at the paper's scale: 10 planning cases x 10 runs each, kind by kind.
+grasp.cases.single: 10
+grasp.cases.multi: 10
+grasp.cases.runs: 10
+grasp.workers: 8

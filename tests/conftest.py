@@ -64,3 +64,13 @@ def tiny_graph():
 @pytest.fixture(scope="session")
 def corpus_graphs():
     return [parse_document(p).to_graph() for p in sorted((REPO / "data" / "documents").glob("*.md"))]
+
+
+@pytest.fixture(scope="session")
+def objects_dir(corpus_graphs, tmp_path_factory):
+    """The object catalogue and meshes of the real corpus (the objects stage), built once."""
+    from pipeline.vision.objects import build_objects
+
+    directory = tmp_path_factory.mktemp("objects")
+    build_objects(corpus_graphs, directory)
+    return directory

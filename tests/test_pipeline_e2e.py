@@ -153,6 +153,28 @@ def test_vision_stages_render_scenes_and_train_the_detector_offline(clone):
     assert "changed" not in run(["dvc", "status", "detector"], clone).stdout
 
 
+def test_grasp_stage_runs_episodes_from_the_qa_answers(clone):
+    """grasp after the vision and evaluate stages above: a single- and a multi-hop case,
+    one run each, every (planner, perception) setting, on two simulation processes."""
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    params["grasp"].update(max_grasps_per_target=2, workers=2, frame_strips=1)
+    params["grasp"]["cases"].update(single=1, multi=1, runs=1)
+    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    run(["dvc", "repro", "grasp"], clone)
+    metrics = json.loads((clone / "reports" / "grasp_metrics.json").read_text())
+    assert set(metrics["settings"]) == {"geometric/ground_truth", "geometric/detector", "oracle/ground_truth"}
+    for setting in metrics["settings"].values():
+        assert setting["all"]["episodes"] >= 1 and setting["all"]["grasp_operations"] >= 1
+        assert 0.0 <= setting["all"]["grasp_success"] <= 1.0
+    assert 0.0 <= metrics["oracle/ground_truth/single/opr"] <= 1.0
+    episodes = json.loads((clone / "reports" / "grasp" / "episodes.json").read_text())
+    assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values())
+    strips = list((clone / "reports" / "grasp").glob("*.png"))
+    assert strips and strips[0].read_bytes()[:4] == b"\x89PNG"
+    shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
+    assert "reports/grasp_metrics.json" in {f for rev in shown.values() for f in rev.get("data", {})}
+
+
 def test_bad_document_fails_without_partial_output(clone):
     before = (clone / "data" / "graphs" / "CV01S.json").read_bytes()
     bad = clone / "data" / "documents" / "ZZ01S.md"

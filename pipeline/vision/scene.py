@@ -135,15 +135,9 @@ class StackedScene:
     def _build_tray(self) -> None:
         import sapien
 
-        length, width, wall = (x * MM for x in self.params.tray_mm)
-        t = TRAY_THICKNESS
         colour = self.rng.uniform(0.15, 0.85, size=3)
         material = sapien.render.RenderMaterial(base_color=[*colour, 1.0], roughness=0.8)
-        parts = [((length / 2 + t, width / 2 + t, t / 2), (0, 0, -t / 2)),
-                 ((t / 2, width / 2 + t, wall / 2), (length / 2 + t / 2, 0, wall / 2)),
-                 ((t / 2, width / 2 + t, wall / 2), (-length / 2 - t / 2, 0, wall / 2)),
-                 ((length / 2 + t, t / 2, wall / 2), (0, width / 2 + t / 2, wall / 2)),
-                 ((length / 2 + t, t / 2, wall / 2), (0, -width / 2 - t / 2, wall / 2))]
+        parts = tray_boxes(self.params.tray_mm)
         solid = self.physics.create_actor_builder()
         visual = self.studio.scene.create_actor_builder()
         for half, centre in parts:
@@ -282,20 +276,8 @@ class StackedScene:
         normal is within ``support_normal_deg`` of vertical, and i's centre of mass is the
         higher one."""
         index = {a.per_scene_id: k for k, a in enumerate(self.actors) if a is not None}
-        cos_limit = np.cos(np.deg2rad(self.params.support_normal_deg))
-        pairs: set[tuple[int, int]] = set()
-        for contact in self.physics.get_contacts():
-            a, b = (index.get(body.entity.per_scene_id) for body in contact.bodies)
-            if a is None or b is None or a == b:
-                continue
-            for point in contact.points:
-                if abs(point.normal[2]) < cos_limit or np.linalg.norm(point.impulse) <= 0:
-                    continue
-                za, zb = (self._centre_of_mass(self.actors[k])[2] for k in (a, b))
-                upper, lower = (a, b) if za > zb else (b, a)
-                pairs.add((upper, lower))
-                break
-        return sorted(pairs)
+        heights = {k: float(self._centre_of_mass(a)[2]) for k, a in enumerate(self.actors) if a is not None}
+        return support_pairs(self.physics.get_contacts(), index, heights, self.params.support_normal_deg)
 
     def poses(self) -> list[list[float] | None]:
         """Per object ``[x, y, z, qw, qx, qy, qz]`` (metres), None for a removed object."""
@@ -346,6 +328,40 @@ class StackedScene:
         return View(rgb, depth_mm, instances, amodal, intrinsic, extrinsic,
                     {"ambient": ambient, "intensity": intensity, "direction": [float(x) for x in direction],
                      "camera_height_m": float(height), "camera_tilt_deg": float(np.rad2deg(tilt))})
+
+
+def tray_boxes(tray_mm: list[float]) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+    """The tray as ``(half_size, centre)`` boxes (metres): the floor (top face at z = 0)
+    and four walls, ``tray_mm`` = inner length (x), width (y), wall height."""
+    length, width, wall = (x * MM for x in tray_mm)
+    t = TRAY_THICKNESS
+    return [((length / 2 + t, width / 2 + t, t / 2), (0, 0, -t / 2)),
+            ((t / 2, width / 2 + t, wall / 2), (length / 2 + t / 2, 0, wall / 2)),
+            ((t / 2, width / 2 + t, wall / 2), (-length / 2 - t / 2, 0, wall / 2)),
+            ((length / 2 + t, t / 2, wall / 2), (0, width / 2 + t / 2, wall / 2)),
+            ((length / 2 + t, t / 2, wall / 2), (0, -width / 2 - t / 2, wall / 2))]
+
+
+def support_pairs(contacts, index: dict[int, int], heights: dict[int, float],
+                  normal_deg: float) -> list[tuple[int, int]]:
+    """``(i, j)`` for every object i that lies on object j, from PhysX ``contacts``: they
+    touch with a positive impulse, the contact normal is within ``normal_deg`` of vertical,
+    and i's centre of mass (``heights``, z per object) is the higher one. ``index`` maps a
+    body's entity ``per_scene_id`` to its object index; other bodies (tray, robot) are
+    ignored. Shared by the scenes stage and the grasp stage's ground truth."""
+    cos_limit = np.cos(np.deg2rad(normal_deg))
+    pairs: set[tuple[int, int]] = set()
+    for contact in contacts:
+        a, b = (index.get(body.entity.per_scene_id) for body in contact.bodies)
+        if a is None or b is None or a == b:
+            continue
+        for point in contact.points:
+            if abs(point.normal[2]) < cos_limit or np.linalg.norm(point.impulse) <= 0:
+                continue
+            upper, lower = (a, b) if heights[a] > heights[b] else (b, a)
+            pairs.add((upper, lower))
+            break
+    return sorted(pairs)
 
 
 def _fill_convex(mask: np.ndarray, hull: np.ndarray) -> None:

@@ -54,11 +54,11 @@ render_chunk = stage_task(name="render-scenes")(_render_chunk)
 
 
 @contextlib.contextmanager
-def _workers_share_this_api() -> Iterator[None]:
+def workers_share_this_api() -> Iterator[None]:
     """Point spawned worker processes at this process's Prefect API (its temporary server),
     else each worker starts a temporary server of its own (seconds and a core each). Their
     logs go to stderr only: shipped to the API, the last of them would race the temporary
-    server's shutdown."""
+    server's shutdown. Used by every stage with a process pool (scenes, grasp)."""
     previous = os.environ.get("PREFECT_API_URL")
     previous_logging = os.environ.get("PREFECT_LOGGING_TO_API_ENABLED")
     os.environ["PREFECT_LOGGING_TO_API_ENABLED"] = "false"
@@ -127,7 +127,7 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str) -> 
     task = render_chunk.with_options(retries=params.retries)
     from prefect.task_runners import ProcessPoolTaskRunner
 
-    with _workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
+    with workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
         futures = [runner.submit(task, {"plans": chunk, "classes": quote(classes), "objects_dir": objects_dir,
                                         "params": params, "out": out}) for chunk in chunks]
         try:

@@ -1,0 +1,1 @@
+"""The grasp stage: a ManiSkill task, perception, planners, grasp poses and execution."""

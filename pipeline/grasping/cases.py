@@ -1,0 +1,126 @@
+"""Planning cases: QA answers on the held-out products turned into grasp targets.
+
+A case is one held-out question whose *predicted* answer (the align stage's
+``reports/predictions/test.json``, what the assistant would tell the robot) names
+graspable objects that the scenes stage put in held-out scenes:
+
+- single-hop: a single-hop question answered with exactly one graspable entity;
+- multi-hop: a multi-hop question whose answer lists two or more, kept in answer order
+  (first occurrences, at most ``max_targets``).
+
+Each case runs ``runs`` times, each in another test-split scene holding all its targets:
+with ``prefer_buried`` the scenes where the first target has most objects on it first, else
+in seeded random order; with fewer scenes than runs they repeat.
+"""
+
+from __future__ import annotations
+
+import json
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import AssemMateError
+from pipeline.grasping.occlusion import blockers
+from pipeline.grasping.params import CasesParams
+from pipeline.vision.catalogue import product_family
+
+
+PREDICTION_KEYS = ("input", "prediction", "output", "graph_id", "kind")
+
+
+class PredictionsError(AssemMateError):
+    """A predictions file that is not the evaluate stage's records."""
+
+
+def read_predictions(path: str | Path) -> list[dict]:
+    """The evaluate stage's ``reports/predictions/test.json``: a list of records with at
+    least :data:`PREDICTION_KEYS` (``kind`` single or multi)."""
+    path = Path(path)
+    try:
+        records = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PredictionsError(f"{path}: not found; run `dvc repro evaluate`") from None
+    except ValueError as e:
+        raise PredictionsError(f"{path}: not JSON ({e})") from None
+    if not isinstance(records, list):
+        raise PredictionsError(f"{path}: must be a list of prediction records")
+    for i, record in enumerate(records):
+        missing = [k for k in PREDICTION_KEYS if not isinstance(record, dict) or k not in record]
+        if missing:
+            raise PredictionsError(f"{path}: record {i}: missing {', '.join(missing)}")
+        if record["kind"] not in ("single", "multi"):
+            raise PredictionsError(f"{path}: record {i}: kind must be single or multi, got {record['kind']!r}")
+    return records
+
+
+@dataclass(frozen=True)
+class PlanningCase:
+    id: str
+    kind: str                      # single | multi
+    question: str
+    product: str
+    targets: tuple[str, ...]       # grasp targets, in order
+    gold: str                      # the reference answer (for the record)
+
+
+def _graspable(answer: str, present: set[str]) -> list[str]:
+    seen: list[str] = []
+    for entity in (e.strip() for e in answer.split(",")):
+        if entity in present and entity not in seen:
+            seen.append(entity)
+    return seen
+
+
+def planning_cases(predictions: list[dict], scenes: list[dict], params: CasesParams, seed: int) -> list[PlanningCase]:
+    """The cases, ``params.single`` single-hop then ``params.multi`` multi-hop, drawn with
+    ``seed`` from the eligible questions (one case per distinct target sequence)."""
+    test_scenes = [s for s in scenes if s["split"] == "test"]
+    families = {s["family"] for s in test_scenes}
+    eligible: dict[str, dict[tuple[str, ...], dict]] = {"single": {}, "multi": {}}
+    for record in predictions:
+        family = product_family(record["graph_id"])
+        if family not in families:
+            continue
+        contents = [{o["name"] for o in s["objects"] if o["pose"] is not None} for s in test_scenes
+                    if s["family"] == family]
+        targets = tuple(_graspable(record["prediction"], set().union(*contents)))
+        named = [e for e in record["prediction"].split(",") if e.strip()]
+        kind = record["kind"]
+        if kind == "single" and (len(named) != 1 or len(targets) != 1) or kind == "multi" and len(targets) < 2:
+            continue
+        targets = targets[:params.max_targets]
+        if not any(set(targets) <= c for c in contents):
+            continue
+        eligible[kind].setdefault(targets, record)
+    rng = np.random.default_rng(seed)
+    cases: list[PlanningCase] = []
+    for kind, count in (("single", params.single), ("multi", params.multi)):
+        keys = sorted(eligible[kind])
+        for n, i in enumerate(sorted(rng.permutation(len(keys))[:count])):
+            record = eligible[kind][keys[i]]
+            cases.append(PlanningCase(f"{kind}_{n}", kind, record["input"], record["graph_id"], keys[i],
+                                      record["output"]))
+    return cases
+
+
+def _buried(scene: dict, target: str) -> int:
+    """The most objects on any copy of ``target`` in a scene annotation."""
+    relation = [tuple(pair) for pair in scene["on"]]
+    return max((len(blockers(relation, o["object"])) for o in scene["objects"]
+                if o["name"] == target and o["pose"] is not None), default=0)
+
+
+def scenes_for_case(case: PlanningCase, scenes: list[dict], params: CasesParams, seed: int) -> list[dict]:
+    """The ``params.runs`` test scenes a case runs in (see the module docstring)."""
+    fitting = [s for s in scenes if s["split"] == "test" and s["family"] == product_family(case.product)
+               and set(case.targets) <= {o["name"] for o in s["objects"] if o["pose"] is not None}]
+    if not fitting:
+        return []
+    order = np.random.default_rng([seed, zlib.crc32(case.id.encode())]).permutation(len(fitting))
+    ranked = [fitting[i] for i in order]
+    if params.prefer_buried:
+        ranked.sort(key=lambda s: -_buried(s, case.targets[0]))
+    return [ranked[r % len(ranked)] for r in range(params.runs)]

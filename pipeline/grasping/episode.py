@@ -1,0 +1,252 @@
+"""One episode of the grasp loop: perceive -> reason -> grasp -> execute, until every target
+of a planning case is held (or its grasp budget is spent).
+
+Scoring (DESIGN.md): a *grasp operation* is one pick the planner asked for. It is
+*optimal* when the simulated object under the chosen mask is one an optimal removal plan
+would pick now (:func:`pipeline.grasping.occlusion.optimal_next` over the simulator's
+support relation at that moment); *successful* when that object is then held above the
+tray. A target counts as reached when a copy of it is held; its *steps* are the grasp
+operations spent on it. Objects that end up outside the tray (placed or knocked out) leave
+the scene.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import torch
+
+from pipeline.grasping.cases import PlanningCase
+from pipeline.grasping.execution import Executor
+from pipeline.grasping.grasp_pose import GraspPose, grasp_candidates
+from pipeline.grasping.occlusion import blockers, optimal_next
+from pipeline.grasping.params import GraspParams
+from pipeline.grasping.perception import (Observation, Percept, detector_percepts, ground_truth_percepts)
+from pipeline.grasping.planners import Planner, PlanningState
+from pipeline.grasping.task import CAMERA
+
+MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is about 95 pixels)
+REACH_CHECKS = 8        # best grasp candidates tested for a collision-free arm pose
+FLOOR_POINT_M = 0.001   # scene points lower than this are the tray floor
+SAME_SPOT_M = 0.015     # a mask centred this close to a failed pick is taken for the same object
+
+
+def capture(env) -> Observation:
+    """Render the scene camera (RGB, depth, segmentation) and its calibration."""
+    base = env.unwrapped
+    base.scene.update_render()
+    camera = base.scene.sensors[CAMERA]
+    camera.capture()
+    images = camera.get_obs(rgb=True, depth=True, position=False, segmentation=True)
+    params = camera.get_params()
+    extrinsic = np.eye(4)
+    extrinsic[:3, :4] = params["extrinsic_cv"][0].cpu().numpy()[:3, :4]
+    ids = base.segmentation_ids()
+    raw = images["segmentation"][0, ..., 0].cpu().numpy().astype(np.int64)
+    lookup = np.full(int(raw.max()) + 1, -1, dtype=np.int32)
+    for sid, k in ids.items():
+        if sid < len(lookup):
+            lookup[sid] = k
+    return Observation(rgb=images["rgb"][0].cpu().numpy(),
+                       depth_m=images["depth"][0, ..., 0].cpu().numpy().astype(np.float32) / 1000.0,
+                       intrinsic=params["intrinsic_cv"][0].cpu().numpy().astype(np.float64),
+                       cam2world=np.linalg.inv(extrinsic), segmentation=lookup[raw])
+
+
+@dataclass
+class Operation:
+    target: str
+    chosen: str | None           # the percept's label
+    truth: str | None            # the simulated object under it (class name)
+    optimal: bool
+    success: bool
+    lifted: str | None
+    reason: str
+    fallback: str
+    blockers_before: int         # the target's blockers in the simulator before the pick
+    steps: int                   # control steps the pick took
+
+    def record(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class EpisodeResult:
+    case: str
+    kind: str
+    scene: str
+    planner: str
+    perception: str
+    targets: list[str]
+    reached: list[bool] = field(default_factory=list)
+    steps: list[int] = field(default_factory=list)          # grasp operations per target
+    optimal_steps: list[int] = field(default_factory=list)  # the shortest plan per target at its start
+    operations: list[Operation] = field(default_factory=list)
+    frames: list[np.ndarray] = field(default_factory=list)  # BGR, when asked for
+
+    def record(self) -> dict:
+        return {"case": self.case, "kind": self.kind, "scene": self.scene, "planner": self.planner,
+                "perception": self.perception, "targets": self.targets, "reached": self.reached,
+                "steps": self.steps, "optimal_steps": self.optimal_steps,
+                "operations": [o.record() for o in self.operations]}
+
+
+def _frame(observation: Observation, percepts: list[Percept], chosen: int | None, caption: str) -> np.ndarray:
+    """A small BGR frame: the camera image, the chosen mask outlined, a caption."""
+    image = np.ascontiguousarray(observation.rgb[..., ::-1]).copy()
+    if chosen is not None:
+        contours, _ = cv2.findContours(percepts[chosen].mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                       cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(image, contours, -1, (0, 0, 255), 3)
+    image = cv2.resize(image, (320, 240), interpolation=cv2.INTER_AREA)
+    cv2.rectangle(image, (0, 0), (320, 18), (255, 255, 255), -1)
+    cv2.putText(image, caption[:52], (4, 13), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (0, 0, 0), 1, cv2.LINE_AA)
+    return image
+
+
+def _centre(points: np.ndarray, percept: Percept) -> np.ndarray:
+    """The median floor-plane position (x, y) of a percept's points."""
+    return np.median(points[percept.mask][:, :2], axis=0)
+
+
+class FailureMemory:
+    """Where picks failed in this episode, so a retry on the same spot (the same object,
+    by what the robot sees; no simulator truth) takes the next grasp candidate, and a spot
+    that failed ``max_attempts_per_object`` times is given up."""
+
+    def __init__(self, radius_m: float = SAME_SPOT_M):
+        self.radius = radius_m
+        self.spots: list[list] = []            # [xy (2,), failures]
+
+    def _nearest(self, xy: np.ndarray) -> list | None:
+        near = [s for s in self.spots if np.linalg.norm(s[0] - xy) <= self.radius]
+        return min(near, key=lambda s: np.linalg.norm(s[0] - xy)) if near else None
+
+    def attempts(self, xy: np.ndarray) -> int:
+        spot = self._nearest(xy)
+        return spot[1] if spot else 0
+
+    def failed(self, xy: np.ndarray) -> None:
+        spot = self._nearest(xy)
+        if spot:
+            spot[1] += 1
+        else:
+            self.spots.append([np.asarray(xy, float), 1])
+
+
+class EpisodeRunner:
+    """Runs episodes in one env (one per process, so the renderer compiles its shaders once)
+    with the detector when the detector perception is used. Every episode rebuilds the
+    scene, so its outcome does not depend on the episodes before it."""
+
+    def __init__(self, env, params: GraspParams, detector=None):
+        self.env = env
+        self.base = env.unwrapped
+        self.params = params
+        self.detector = detector
+        self.executor: Executor | None = None   # per episode: a reset rebuilds the robot
+
+    def _settle(self, seconds: float) -> None:
+        qpos = self.base.agent.robot.get_qpos()[0, :7].cpu().numpy()
+        for _ in range(int(round(seconds * self.params.control_hz))):
+            self.env.step(np.hstack([qpos, self.executor.solver.gripper_state]))
+
+    def _percepts(self, observation: Observation, perception: str) -> list[Percept]:
+        if perception == "detector":
+            return detector_percepts(observation, self.detector, self.params.detector_conf, MIN_PIXELS)
+        return ground_truth_percepts(observation, self.base.names, MIN_PIXELS)
+
+    def _tidy(self) -> None:
+        """Objects no longer in the tray leave the scene."""
+        for k in list(self.base.in_scene):
+            if not self.base.inside_tray(k):
+                self.base.park(k)
+
+    def run(self, case: PlanningCase, annotation: dict, planner: Planner, perception: str,
+            frames: bool = False) -> EpisodeResult:
+        """One episode of ``case`` in the scene ``annotation`` (see the module docstring)."""
+        torch.manual_seed(0)
+        self.env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
+        self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m,
+                                 self.params.gripper.clearance_mm * 1e-3)
+        self._settle(self.params.settle_s)
+        self.executor.go_to_place()
+        memory = FailureMemory()
+        result = EpisodeResult(case.id, case.kind, annotation["scene"], planner.name, perception, list(case.targets))
+        for target in case.targets:
+            self._tidy()
+            copies = self._copies(target)
+            result.optimal_steps.append(min((len(blockers(self.base.support(), t)) + 1 for t in copies), default=0))
+            steps, reached = 0, False
+            while steps < self.params.max_grasps_per_target and not reached and self._copies(target):
+                operation = self._operation(target, planner, perception, memory,
+                                            result.frames if frames else None, steps + 1)
+                if operation is None:
+                    break                       # the planner sees nothing to pick
+                steps += 1
+                reached = operation.lifted == target
+                result.operations.append(operation)
+            result.reached.append(reached)
+            result.steps.append(steps)
+        if frames:
+            result.frames.append(_frame(capture(self.env), [], None, "end: " + ", ".join(
+                f"{t} {'held' if r else 'not reached'}" for t, r in zip(case.targets, result.reached, strict=True))))
+        return result
+
+    def _copies(self, target: str) -> list[int]:
+        return [k for k in self.base.in_scene if self.base.names[k] == target]
+
+    def _operation(self, target: str, planner: Planner, perception: str, memory: FailureMemory,
+                   frames: list | None, step: int) -> Operation | None:
+        """Perceive, choose, grasp and execute once; None when the planner has no choice."""
+        observation = capture(self.env)
+        points = observation.points()
+        percepts = [p for p in self._percepts(observation, perception)
+                    if memory.attempts(_centre(points, p)) < self.params.max_attempts_per_object]
+        relation = set(self.base.support())           # the simulator's truth, for scoring and the oracle
+        copies = self._copies(target)
+        state = PlanningState(observation, percepts, target, points[..., 2], relation,
+                              {k: self.base.height(k) for k in self.base.in_scene},
+                              {k: self.base.names[k] for k in self.base.in_scene})
+        choice = planner.choose(state)
+        if choice.index is None:
+            return None
+        percept = percepts[choice.index]
+        operation = Operation(target, percept.label,
+                              None if percept.truth is None else self.base.names[percept.truth],
+                              percept.truth is not None and percept.truth in optimal_next(relation, copies),
+                              False, None, "", choice.fallback, min(len(blockers(relation, t)) for t in copies), 0)
+        where = _centre(points, percept)
+        grasp, operation.reason = self._grasp(points, observation, percept, memory.attempts(where))
+        if grasp is not None:
+            outcome = self.executor.pick(grasp)
+            operation.steps, operation.reason = outcome.steps, outcome.reason
+            if outcome.lifted is not None:
+                operation.lifted = self.base.names[outcome.lifted]
+                operation.success = outcome.lifted == percept.truth
+                self._settle(0.3)
+                self.base.park(outcome.lifted)
+        if not operation.success:
+            memory.failed(where)
+        self._tidy()
+        if frames is not None:
+            mark = "optimal" if operation.optimal else "not optimal"
+            frames.append(_frame(observation, percepts, choice.index,
+                                 f"{step}: {percept.label} ({mark}) -> {operation.lifted or 'nothing held'}"))
+        return operation
+
+    def _grasp(self, points: np.ndarray, observation: Observation, percept: Percept,
+               attempt: int) -> tuple[GraspPose | None, str]:
+        """The ``attempt``-th best reachable grasp (0: the best; a retry on the same object
+        tries the next candidate, not the one that just failed), or None and why not."""
+        valid = observation.depth_m > 0
+        mine = percept.mask & valid
+        # the floor itself is not an obstacle (fingertips may touch it), the walls are
+        others = ~percept.mask & valid & (points[..., 2] > FLOOR_POINT_M)
+        ranked = grasp_candidates(points[mine], points[others][::4], self.params.gripper, enough=REACH_CHECKS)
+        if not ranked:
+            return None, "no collision-free grasp"
+        ranked = [r for r in map(self.executor.reachable, ranked[:REACH_CHECKS]) if r is not None]
+        return (ranked[attempt % len(ranked)], "") if ranked else (None, "no reachable grasp")

@@ -1,0 +1,193 @@
+"""Prefect flow of the ``grasp`` stage: planning cases x runs x (planner, perception)
+episodes in ManiSkill, in a process pool.
+
+Each worker process keeps one ``AssemMateBinPick-v1`` env (its renderer compiles shaders
+once) and, when the detector perception is evaluated, one detector; every episode rebuilds
+its scene, so results do not depend on which worker ran what before. Episodes are
+deterministic up to OMPL's random sampling, which only runs when a straight (screw)
+motion is blocked.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from pipeline.errors import AssemMateError
+from pipeline.grasping.cases import PlanningCase, planning_cases, scenes_for_case
+from pipeline.grasping.metrics import per_class, summarise
+from pipeline.grasping.params import GraspParams
+from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.vision.catalogue import ObjectClass, read_catalogue
+from pipeline.vision.params import ScenesParams
+from pipeline.vision.scene_flow import workers_share_this_api
+from pipeline.vision.vulkan import ensure_vulkan
+
+_RUNNER = None        # one EpisodeRunner per worker process
+_PLANNERS: dict = {}
+
+
+class GraspRunError(AssemMateError):
+    """An episode failed in a worker, retries included."""
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    case: PlanningCase
+    scene: str            # annotation file name, e.g. scene_0022.json
+    planner: str
+    perception: str
+    run: int
+    frames: bool          # draw a frame strip of this episode
+
+
+def _runner(classes: list[ObjectClass], objects_dir: str, scenes: ScenesParams, params: GraspParams,
+            detector_dir: str | None):
+    global _RUNNER
+    if _RUNNER is None:
+        from pipeline.grasping.episode import EpisodeRunner
+        from pipeline.grasping.task import BinPickConfig, make_env
+
+        ensure_vulkan()
+        config = BinPickConfig(classes=tuple(classes), objects_dir=objects_dir, tray_mm=tuple(scenes.tray_mm),
+                               image_size=(scenes.image_width, scenes.image_height),
+                               fovy_deg=scenes.camera.fovy_deg, camera_height_m=params.camera_height_m,
+                               robot_base_xyz_m=tuple(params.robot_base_xyz_m), sim_hz=params.sim_hz,
+                               control_hz=params.control_hz, contact_offset_mm=params.contact_offset_mm,
+                               support_normal_deg=scenes.support_normal_deg, colour_jitter=scenes.colour_jitter)
+        env = make_env(config, params.sim_backend)
+        detector = None
+        if detector_dir is not None:
+            from pipeline.vision.detector import Detector
+
+            detector = Detector(detector_dir, device="cuda" if params.sim_backend == "physx_cuda" else "cpu")
+        _RUNNER = EpisodeRunner(env, params, detector)
+    return _RUNNER
+
+
+def _planner(name: str, params: GraspParams):
+    if name not in _PLANNERS:
+        from pipeline.grasping.mllm import MllmPlanner
+        from pipeline.grasping.planners import GeometricPlanner, OraclePlanner
+
+        geometric = GeometricPlanner(params.occlusion)
+        _PLANNERS[name] = {"geometric": lambda: geometric, "oracle": OraclePlanner,
+                           "mllm": lambda: MllmPlanner(params.mllm, geometric)}[name]()
+    return _PLANNERS[name]
+
+
+def _run_chunk(specs: list[EpisodeSpec], classes: list[ObjectClass], objects_dir: str, scenes_dir: str,
+               scenes: ScenesParams, params: GraspParams, detector_dir: str | None, frames_dir: str) -> list[dict]:
+    """Run ``specs`` in this process's env; their records (frame strips written)."""
+    global _RUNNER
+    try:
+        runner = _runner(classes, objects_dir, scenes, params, detector_dir)
+        done = []
+        for spec in specs:
+            annotation = json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
+            start = time.perf_counter()
+            result = runner.run(spec.case, annotation, _planner(spec.planner, params), spec.perception,
+                                frames=spec.frames)
+            record = {**result.record(), "run": spec.run, "question": spec.case.question,
+                      "seconds": round(time.perf_counter() - start, 2), "pid": os.getpid()}
+            if spec.frames and result.frames:
+                name = f"{spec.planner}_{spec.perception}_{spec.case.id}_run{spec.run}.png"
+                cv2.imwrite(str(Path(frames_dir) / name), _strip(result.frames))
+                record["frames"] = name
+            done.append(record)
+        return done
+    except Exception:
+        _RUNNER = None   # a retry starts from a fresh env
+        raise
+
+
+run_chunk = stage_task(name="grasp-episodes")(_run_chunk)
+
+
+def _strip(frames: list[np.ndarray], per_row: int = 6) -> np.ndarray:
+    """Frames side by side, ``per_row`` a row."""
+    height, width = frames[0].shape[:2]
+    rows = []
+    for start in range(0, len(frames), per_row):
+        row = frames[start:start + per_row]
+        row += [np.full((height, width, 3), 255, np.uint8)] * (per_row - len(row))
+        rows.append(np.concatenate(row, axis=1))
+    return np.concatenate(rows, axis=0)
+
+
+def plan_episodes(cases: list[PlanningCase], scenes: list[dict], params: GraspParams, seed: int) -> list[EpisodeSpec]:
+    """Every (planner, perception) x case x run; a frame strip for the first
+    ``frame_strips`` episodes of each setting."""
+    specs = []
+    for planner, perception in params.settings():
+        drawn = 0
+        for case in cases:
+            for run, annotation in enumerate(scenes_for_case(case, scenes, params.cases, seed)):
+                frames = drawn < params.frame_strips and run == 0
+                drawn += frames
+                specs.append(EpisodeSpec(case, f"{annotation['scene']}.json", planner, perception, run, frames))
+    return specs
+
+
+@dataclass
+class GraspResult:
+    metrics: dict           # reports/grasp_metrics.json
+    episodes: list[dict]    # reports/grasp/episodes.json
+
+
+def _flat(summary: dict) -> dict:
+    """The headline figures as flat keys (``geometric/ground_truth/single/opr``)."""
+    keep = ("opr", "avg_steps", "grasp_success", "target_success")
+    return {f"{setting}/{kind}/{k}": v[k] for setting, kinds in summary.items()
+            for kind, v in kinds.items() if kind != "all" for k in keep}
+
+
+@stage_flow("grasp")
+def grasp_flow(objects_dir: str, scenes_dir: str, predictions: list[dict], detector_dir: str,
+               scenes: ScenesParams, params: GraspParams, seed: int, frames_dir: str) -> GraspResult:
+    """Plan and run every episode; metrics and per-episode records. ``scenes`` (the
+    scenes stage's params) gives the tray, camera and relation settings the task matches."""
+    logger = get_run_logger()
+    start = time.perf_counter()
+    classes = read_catalogue(objects_dir)
+    annotations = [json.loads(p.read_text()) for p in sorted((Path(scenes_dir) / "annotations").glob("*.json"))]
+    cases = planning_cases(predictions, annotations, params.cases, seed)
+    if not cases:
+        raise GraspRunError("no planning case: no held-out question's answer names objects of a test scene "
+                            "(check scenes.products against split.test_products)")
+    specs = plan_episodes(cases, annotations, params, seed)
+    use_detector = "detector" in params.perception
+    chunks = [specs[i::params.workers * 3] for i in range(min(len(specs), params.workers * 3))]
+    logger.info("%d cases (%d single-hop, %d multi-hop) -> %d episodes in %d tasks on %d workers", len(cases),
+                sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases), len(specs),
+                len(chunks), params.workers)
+    from prefect.task_runners import ProcessPoolTaskRunner
+
+    with workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
+        futures = [runner.submit(run_chunk.with_options(retries=1),
+                                 {"specs": chunk, "classes": quote(classes), "objects_dir": objects_dir,
+                                  "scenes_dir": scenes_dir, "scenes": scenes, "params": params,
+                                  "detector_dir": detector_dir if use_detector else None,
+                                  "frames_dir": frames_dir}) for chunk in chunks]
+        try:
+            records = [r for chunk in results(futures, "episode tasks") for r in chunk]
+        except AssemMateError:
+            raise
+        except Exception as e:   # a simulator error or a crashed worker, after its retry
+            raise GraspRunError(f"grasp episodes failed: {type(e).__name__}: {e}") from None
+    records.sort(key=lambda r: (r["planner"], r["perception"], r["case"], r["run"]))
+    summary = summarise(records)
+    metrics = {**_flat(summary), "settings": summary, "per_class": per_class(records),
+               "cases": [{"id": c.id, "kind": c.kind, "question": c.question, "targets": list(c.targets),
+                          "gold": c.gold} for c in cases],
+               "runs_per_case": params.cases.runs, "robot": params.robot, "sim_backend": params.sim_backend,
+               "episode_seconds_mean": round(float(np.mean([r["seconds"] for r in records])), 2),
+               "seconds": round(time.perf_counter() - start, 2)}
+    return GraspResult(metrics, records)
+

@@ -1,0 +1,228 @@
+"""The ManiSkill task ``AssemMateBinPick-v1``: a stacked scene of the scenes stage in its tray
+in front of a Panda arm, with the overhead RGB-D camera the grasp loop perceives through.
+
+Made the ManiSkill way: one :class:`BaseEnv` subclass registered with ``register_env``,
+its configuration at the top (:class:`BinPickConfig`), the scene built in
+``_load_scene`` and reset per episode in ``_initialize_episode``::
+
+    env = gym.make("AssemMateBinPick-v1", config=BinPickConfig(...), sim_backend="physx_cpu",
+                   reward_mode="none", control_mode="pd_joint_pos")
+    env.reset(seed=0, options={"reconfigure": True, "scene": annotation})   # annotations/scene_NNNN.json
+
+A reconfiguring reset builds the scene afresh (about 0.25 s; the renderer's shaders are
+compiled once a process), so an episode never depends on what the process simulated
+before. Every object comes from the catalogue's meshes (collision: one convex shape per
+piece; visual: the render mesh) at its settled pose (the annotation's mesh-frame pose,
+same tray, same floor height).
+
+World frame as in the scenes stage: z up, tray floor top at z = 0, tray centred on the
+origin with its length along x; the robot stands at ``robot_base_xyz_m`` facing +x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.agents.robots import Panda
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils import sapien_utils
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.structs.types import SceneConfig, SimConfig
+
+from pipeline.vision.catalogue import ObjectClass
+from pipeline.vision.scene import MM, TRAY_THICKNESS, support_pairs, tray_boxes
+from pipeline.vision.shapes import MATERIALS
+
+ENV_ID = "AssemMateBinPick-v1"
+CAMERA = "scene_camera"
+PARK_X = 5.0   # m: unused scene objects rest on the floor out here, out of reach and of view
+
+
+@dataclass(frozen=True)
+class BinPickConfig:
+    """Everything the task needs besides the robot and the scene: the catalogue and its mesh
+    directory, tray, camera, physics and robot base."""
+
+    classes: tuple[ObjectClass, ...]
+    objects_dir: str
+    tray_mm: tuple[float, float, float] = (360.0, 270.0, 45.0)
+    image_size: tuple[int, int] = (640, 480)          # width, height
+    fovy_deg: float = 50.0
+    camera_height_m: float = 0.37
+    robot_base_xyz_m: tuple[float, float, float] = (-0.55, 0.0, 0.0)
+    sim_hz: int = 100
+    control_hz: int = 20
+    contact_offset_mm: float = 2.0
+    support_normal_deg: float = 50.0
+    colour_jitter: float = 0.08
+    extra: dict = field(default_factory=dict)
+
+
+@register_env(ENV_ID, max_episode_steps=1_000_000)
+class BinPickEnv(BaseEnv):
+    """Dig parts out of a stacked tray. No reward: the grasp loop scores episodes itself
+    (``pipeline.grasping.episode``); :meth:`evaluate` reports which objects are held."""
+
+    SUPPORTED_ROBOTS = ["panda"]
+    SUPPORTED_REWARD_MODES = ("none",)
+    agent: Panda
+
+    def __init__(self, *args, config: BinPickConfig, robot_uids: str = "panda", **kwargs):
+        self.config = config
+        self.annotation: dict | None = None   # the loaded scene
+        self.objects: list = []               # its actors, one per object with a pose
+        self.names: list[str] = []            # their class names
+        self.in_scene: list[int] = []         # the objects still in the tray
+        self._rng = np.random.default_rng(0)
+        super().__init__(*args, robot_uids=robot_uids, **kwargs)
+
+    # ---- configuration ------------------------------------------------------------
+    @property
+    def _default_sim_config(self) -> SimConfig:
+        return SimConfig(sim_freq=self.config.sim_hz, control_freq=self.config.control_hz,
+                         scene_config=SceneConfig(contact_offset=self.config.contact_offset_mm * MM,
+                                                  enable_enhanced_determinism=True))
+
+    @property
+    def _default_sensor_configs(self) -> list[CameraConfig]:
+        width, height = self.config.image_size
+        pose = sapien_utils.look_at(eye=[0.0, 0.0, self.config.camera_height_m], target=[0.0, 0.0, 0.0],
+                                    up=[0.0, 1.0, 0.0])   # image rows along y, as in the scenes stage
+        return [CameraConfig(CAMERA, pose=pose, width=width, height=height,
+                             fov=np.deg2rad(self.config.fovy_deg), near=0.05, far=3.0)]
+
+    @property
+    def _default_human_render_camera_configs(self) -> CameraConfig:
+        pose = sapien_utils.look_at(eye=[0.45, 0.55, 0.55], target=[-0.1, 0.0, 0.05])
+        return CameraConfig("render_camera", pose=pose, width=480, height=360, fov=1.0, near=0.05, far=5.0)
+
+    def _load_agent(self, options: dict) -> None:
+        super()._load_agent(options, sapien.Pose(p=list(self.config.robot_base_xyz_m)))
+
+    # ---- building -----------------------------------------------------------------
+    def _load_scene(self, options: dict) -> None:
+        from mani_skill.utils.building.ground import build_ground
+
+        build_ground(self.scene, altitude=-TRAY_THICKNESS)
+        tray = self.scene.create_actor_builder()
+        material = sapien.render.RenderMaterial(base_color=[0.45, 0.5, 0.55, 1.0], roughness=0.8)
+        for half, centre in tray_boxes(list(self.config.tray_mm)):
+            tray.add_box_collision(sapien.Pose(centre), half_size=half)
+            tray.add_box_visual(sapien.Pose(centre), half_size=half, material=material)
+        tray.initial_pose = sapien.Pose()
+        self.tray = tray.build_static(name="tray")
+        self.tray_material = material
+
+        self.annotation = options.get("scene")
+        self.objects, self.names = [], []
+        if self.annotation is None:
+            return                              # the constructor's first reset: an empty tray
+        by_name = {c.name: c for c in self.config.classes}
+        directory = Path(self.config.objects_dir)
+        friction = sapien.physx.PhysxMaterial(static_friction=0.8, dynamic_friction=0.6, restitution=0.0)
+        for record in self.annotation["objects"]:
+            if record["pose"] is None:
+                continue                        # it left the tray while the scene settled
+            c = by_name.get(record["name"])
+            if c is None:
+                raise ValueError(f"{ENV_ID}: {self.annotation.get('scene')}: {record['name']} is not in the catalogue")
+            base, density = MATERIALS[c.material]
+            builder = self.scene.create_actor_builder()
+            builder.add_multiple_convex_collisions_from_file(str(directory / c.collision_mesh),
+                                                             material=friction, density=density)
+            builder.add_visual_from_file(str(directory / c.visual_mesh),
+                                         material=sapien.render.RenderMaterial(base_color=[*base, 1.0]))
+            builder.initial_pose = sapien.Pose(record["pose"][:3], record["pose"][3:])
+            self.objects.append(builder.build(name=f"{len(self.objects)}:{c.name}"))
+            self.names.append(c.name)
+
+    def _park_pose(self, k: int) -> sapien.Pose:
+        return sapien.Pose([PARK_X + 0.4 * (k % 8), 0.4 * (k // 8), 0.2])
+
+    # ---- episodes -----------------------------------------------------------------
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+        qpos = self.agent.keyframes["rest"].qpos
+        self.agent.reset(torch.as_tensor(np.asarray(qpos), dtype=torch.float32)[None])
+        self.in_scene = list(range(len(self.objects)))
+        records = [r for r in (self.annotation or {}).get("objects", []) if r["pose"] is not None]
+        for k, record in enumerate(records):
+            self._place(k, sapien.Pose(record["pose"][:3], record["pose"][3:]))
+        self._rng = np.random.default_rng(int((self.annotation or {}).get("seed", 0)))
+        self._colour_scene()
+
+    def _place(self, k: int, pose: sapien.Pose) -> None:
+        actor = self.objects[k]
+        actor.set_pose(pose)
+        actor.set_linear_velocity(torch.zeros(1, 3))
+        actor.set_angular_velocity(torch.zeros(1, 3))
+
+    def _colour_scene(self) -> None:
+        """Object colours jittered per scene (as the scenes stage renders them) and a random
+        tray colour, so the detector sees what it was trained on."""
+        jitter = self.config.colour_jitter
+        by_name = {c.name: c for c in self.config.classes}
+        for k in self.in_scene:
+            base, _ = MATERIALS[by_name[self.names[k]].material]
+            colour = np.clip(np.asarray(base) + self._rng.uniform(-jitter, jitter, size=3), 0, 1)
+            for part in self.objects[k]._objs:
+                for body in part.find_component_by_type(sapien.render.RenderBodyComponent).render_shapes:
+                    for mesh in _meshes(body):
+                        mesh.material.set_base_color([*colour, 1.0])
+        self.tray_material.set_base_color([*self._rng.uniform(0.15, 0.85, size=3), 1.0])
+
+    def park(self, k: int) -> None:
+        """Move object ``k`` off stage (placed outside the tray: out of the scene)."""
+        self._place(k, self._park_pose(k))
+        if k in self.in_scene:
+            self.in_scene.remove(k)
+
+    # ---- state --------------------------------------------------------------------
+    def height(self, k: int) -> float:
+        """Height (m) of scene object ``k``'s centre of mass."""
+        actor = self.objects[k]
+        body = actor._objs[0].find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        return float((actor._objs[0].pose * body.cmass_local_pose).p[2])
+
+    def inside_tray(self, k: int) -> bool:
+        length, width, wall = (x * MM for x in self.config.tray_mm)
+        x, y, z = self.objects[k].pose.p[0].tolist()
+        return abs(x) < length / 2 + 0.01 and abs(y) < width / 2 + 0.01 and z < wall + 0.02
+
+    def support(self) -> list[tuple[int, int]]:
+        """``(i, j)``: scene object i (object index) lies on scene object j, from the current
+        PhysX contacts (the scenes stage's rule)."""
+        index = {self.objects[k]._objs[0].per_scene_id: k for k in self.in_scene}
+        heights = {k: self.height(k) for k in self.in_scene}
+        return support_pairs(self.scene.px.get_contacts(), index, heights, self.config.support_normal_deg)
+
+    def segmentation_ids(self) -> dict[int, int]:
+        """Segmentation id in the camera's picture -> object index, for the scene's objects."""
+        return {int(self.objects[k]._objs[0].per_scene_id): k for k in self.in_scene}
+
+    def evaluate(self) -> dict:
+        return {}
+
+    def _get_obs_extra(self, info: dict) -> dict:
+        return {}
+
+
+def make_env(config: BinPickConfig, sim_backend: str = "physx_cpu", human_render: bool = False):
+    """The task as the grasp loop drives it: no observations or rewards computed per step
+    (the loop renders the scene camera itself), joint-position control, and the render
+    device that goes with the physics backend (SAPIEN's CPU renderer with ``physx_cpu``)."""
+    import gymnasium as gym
+
+    return gym.make(ENV_ID, config=config, obs_mode="none", reward_mode="none", control_mode="pd_joint_pos",
+                    sim_backend=sim_backend, render_backend="sapien_cpu" if sim_backend == "physx_cpu" else "gpu",
+                    render_mode="rgb_array" if human_render else None)
+
+
+def _meshes(render_shape) -> list:
+    """The render parts of a render shape (a loaded file has one part a sub-mesh)."""
+    parts = getattr(render_shape, "parts", None)
+    return list(parts) if parts else [render_shape]

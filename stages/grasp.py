@@ -1,0 +1,31 @@
+"""DVC stage `grasp`: QA answers on the held-out products (reports/predictions/test.json)
+-> grasp plans run by a Panda in ManiSkill on the scenes stage's held-out scenes, with the
+detector of models/detector or ground-truth masks -> reports/grasp_metrics.json (OPR,
+average steps, grasp and target success per planner, perception and case kind) and
+reports/grasp/ (every episode's record and frame strips of a few)."""
+
+from pathlib import Path
+
+from pipeline.config import load_params
+from pipeline.grasping.cases import read_predictions
+from pipeline.grasping.grasp_flow import grasp_flow
+from pipeline.grasping.params import grasp_params
+from pipeline.io import atomic_directory, atomic_write_json
+from pipeline.orchestration import run_stage
+from pipeline.vision.params import scenes_params
+
+PREDICTIONS = Path("reports/predictions/test.json")
+
+
+def main() -> None:
+    params = load_params()
+    predictions = read_predictions(PREDICTIONS)
+    with atomic_directory("reports/grasp") as out:
+        result = grasp_flow("data/objects", "data/scenes", predictions, "models/detector", scenes_params(params),
+                            grasp_params(params), params.seed, str(out))
+        atomic_write_json(Path(out) / "episodes.json", result.episodes)
+    atomic_write_json("reports/grasp_metrics.json", result.metrics)
+
+
+if __name__ == "__main__":
+    run_stage(main)

@@ -1,0 +1,112 @@
+"""Planning cases from QA answers, the scenes they run in, the figures, and the params."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from pipeline.config import load_params
+from pipeline.errors import ConfigError
+from pipeline.grasping.cases import PredictionsError, planning_cases, read_predictions, scenes_for_case
+from pipeline.grasping.metrics import summarise, summarise_episodes
+from pipeline.grasping.params import CasesParams, grasp_params
+from tests.conftest import REPO
+
+CASES = CasesParams(single=5, multi=5, runs=2, max_targets=3, prefer_buried=True)
+
+
+def scene(name: str, objects: list[str], on: list[list[int]], split: str = "test", family: str = "HTRV") -> dict:
+    return {"scene": name, "split": split, "family": family, "on": on,
+            "objects": [{"object": k, "name": n, "pose": [0, 0, 0, 1, 0, 0, 0]} for k, n in enumerate(objects)]}
+
+
+SCENES = [scene("scene_0001", ["Valve_Body", "Spring_Seat", "Locknut"], [[1, 0]]),
+          scene("scene_0002", ["Valve_Body", "Spring_Seat", "Locknut"], [[1, 0], [2, 1]]),
+          scene("scene_0003", ["Valve_Body", "Torque_Wrench"], [], split="train")]
+
+
+def prediction(question: str, answer: str, kind: str, product: str = "HTRV16M_B0A") -> dict:
+    return {"input": question, "prediction": answer, "output": answer, "graph_id": product, "kind": kind}
+
+
+PREDICTIONS = [
+    prediction("Which part is inserted first?", "Valve_Body", "single"),
+    prediction("Which part again?", "Valve_Body", "single"),                  # same target: one case
+    prediction("Which tool?", "Torque_Wrench", "single"),                    # only in a training scene
+    prediction("Which step?", "HTRV16M_B0A_Step2", "single"),                # not an object
+    prediction("Which parts?", "Spring_Seat, HTRV16M_B0A_Step2, Valve_Body, Spring_Seat, Locknut", "multi"),
+    prediction("Which parts of the CV?", "Valve_Body, Spring_Seat", "multi", product="CV01S"),   # no CV scenes
+    prediction("Tools and parts?", "Valve_Body, Torque_Wrench", "single"),   # a list as a single answer
+]
+
+
+def test_cases_come_from_answers_naming_objects_of_held_out_scenes():
+    cases = planning_cases(PREDICTIONS, SCENES, CASES, seed=0)
+    assert [(c.kind, c.targets) for c in cases] == [
+        ("single", ("Valve_Body",)), ("multi", ("Spring_Seat", "Valve_Body", "Locknut"))]
+    assert cases[0].question == "Which part is inserted first?" and cases[0].id == "single_0"
+
+
+def test_runs_prefer_the_scenes_where_the_target_is_most_buried():
+    case = planning_cases(PREDICTIONS, SCENES, CASES, seed=0)[0]
+    runs = scenes_for_case(case, SCENES, CASES, seed=0)
+    assert [s["scene"] for s in runs] == ["scene_0002", "scene_0001"]   # 2 objects on the body, then 1
+    three = scenes_for_case(case, SCENES, CasesParams(1, 1, 3, 3, True), seed=0)
+    assert [s["scene"] for s in three] == ["scene_0002", "scene_0001", "scene_0002"]
+
+
+def test_read_predictions_names_the_file_and_record(tmp_path):
+    path = tmp_path / "test.json"
+    path.write_text(json.dumps([PREDICTIONS[0], {"input": "q", "kind": "single"}]))
+    with pytest.raises(PredictionsError, match=r"test.json: record 1: missing prediction, output, graph_id"):
+        read_predictions(path)
+    path.write_text("{")
+    with pytest.raises(PredictionsError, match="not JSON"):
+        read_predictions(path)
+    with pytest.raises(PredictionsError, match="dvc repro evaluate"):
+        read_predictions(tmp_path / "missing.json")
+
+
+def operation(optimal: bool, success: bool, fallback: str = "", reason: str = "") -> dict:
+    return {"optimal": optimal, "success": success, "fallback": fallback, "reason": reason, "truth": "x"}
+
+
+def test_figures_on_a_hand_worked_pair_of_episodes():
+    single = {"planner": "geometric", "perception": "ground_truth", "kind": "single", "reached": [True],
+              "steps": [3], "optimal_steps": [2],
+              "operations": [operation(True, True), operation(False, True), operation(True, True)]}
+    multi = {"planner": "geometric", "perception": "ground_truth", "kind": "multi", "reached": [True, False],
+             "steps": [1, 2], "optimal_steps": [1, 1],
+             "operations": [operation(True, True), operation(True, False, "not a JSON object", "no path"),
+                            operation(False, False)]}
+    both = summarise_episodes([single, multi])
+    assert both["opr"] == round(4 / 6, 4) and both["grasp_success"] == round(4 / 6, 4)
+    assert both["avg_steps"] == 2.0                      # (3 + 1) / 2 targets reached
+    assert both["target_success"] == round(2 / 3, 4)
+    assert both["fallbacks"] == 1 and both["failures"] == {"no path": 1}
+    by_kind = summarise([single, multi])["geometric/ground_truth"]
+    assert by_kind["single"]["opr"] == round(2 / 3, 4) and by_kind["multi"]["target_success"] == 0.5
+    assert summarise_episodes([])["opr"] is None
+
+
+def test_grasp_params_are_checked():
+    params = load_params(REPO / "params.yaml")
+    assert grasp_params(params).settings() == [("geometric", "ground_truth"), ("geometric", "detector"),
+                                               ("oracle", "ground_truth")]
+    bad = copy.deepcopy(params)
+    bad.extra["grasp"]["planners"] = ["geometric", "mllm"]
+    with pytest.raises(ConfigError, match="grasp.mllm.endpoint' must be set when planners lists mllm"):
+        grasp_params(bad)
+    bad.extra["grasp"]["planners"] = ["telepathy"]
+    with pytest.raises(ConfigError, match="grasp.planners"):
+        grasp_params(bad)
+    bad = copy.deepcopy(params)
+    bad.extra["grasp"]["gripper"]["offsets"] = 4
+    with pytest.raises(ConfigError, match="gripper.offsets' must be odd"):
+        grasp_params(bad)
+    bad = copy.deepcopy(params)
+    del bad.extra["grasp"]["cases"]["runs"]
+    with pytest.raises(ConfigError, match="missing key"):
+        grasp_params(bad)

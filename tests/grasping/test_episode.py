@@ -1,0 +1,59 @@
+"""One short episode in the registered ManiSkill task: the Panda grasps and lifts a lone
+object, and the task reproduces a scene's settled poses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.config import load_params
+from pipeline.grasping.cases import PlanningCase
+from pipeline.grasping.episode import EpisodeRunner, capture
+from pipeline.grasping.params import grasp_params
+from pipeline.grasping.planners import GeometricPlanner, OraclePlanner
+from pipeline.grasping.task import BinPickConfig, make_env
+from pipeline.vision.catalogue import read_catalogue
+from pipeline.vision.vulkan import ensure_vulkan
+from tests.conftest import REPO
+
+
+@pytest.fixture(scope="module")
+def env(objects_dir):
+    ensure_vulkan()
+    config = BinPickConfig(classes=tuple(read_catalogue(objects_dir)), objects_dir=str(objects_dir))
+    env = make_env(config)
+    yield env
+    env.close()
+
+
+def lone(name: str, z: float, extra: list | None = None) -> dict:
+    objects = [{"object": 0, "class_id": 0, "name": name, "pose": [0.02, -0.01, z, 1.0, 0.0, 0.0, 0.0]}]
+    return {"scene": "lone", "family": "HTRV", "split": "test", "seed": 3, "objects": objects + (extra or []),
+            "on": []}
+
+
+@pytest.mark.parametrize("planner", [OraclePlanner(), None])
+def test_one_short_episode_grasps_and_lifts_a_lone_object(env, planner):
+    params = grasp_params(load_params(REPO / "params.yaml"))
+    planner = planner or GeometricPlanner(params.occlusion)
+    case = PlanningCase("lone", "single", "Which part?", "HTRV16M_B0A", ("Valve_Body",), "Valve_Body")
+    result = EpisodeRunner(env, params).run(case, lone("Valve_Body", 0.03), planner, "ground_truth", frames=True)
+    assert result.reached == [True] and result.steps == [1] and result.optimal_steps == [1]
+    (operation,) = result.operations
+    assert operation.success and operation.optimal and operation.lifted == "Valve_Body"
+    assert env.unwrapped.in_scene == []                  # placed outside the tray: out of the scene
+    assert len(result.frames) == 2 and result.frames[0].shape == (240, 320, 3)
+
+
+def test_the_task_loads_a_scene_at_its_poses_and_sees_it(env):
+    env.reset(seed=0, options={"reconfigure": True, "scene": lone("Valve_Body", 0.02)})
+    base = env.unwrapped
+    assert base.names == ["Valve_Body"]
+    assert np.allclose(base.objects[0].pose.p[0].numpy(), [0.02, -0.01, 0.02], atol=1e-6)
+    base.agent.robot.set_qpos(base.agent.robot.get_qpos() * 0 + np.array([0, -1.2, 0, -2.8, 0, 1.6, 0.8, 0.04, 0.04]))
+    observation = capture(env)
+    seen = observation.segmentation == 0
+    assert seen.sum() > 500                              # the body, seen from above
+    points = observation.points()[seen]
+    assert np.allclose(np.median(points[:, :2], axis=0), [0.02, -0.01], atol=0.01)
+    assert abs(np.median(observation.points()[observation.segmentation == -1][:, 2])) < 2e-3   # the tray floor

@@ -1,0 +1,93 @@
+"""The removal rule and the geometric planner on hand-made stacks (masks + heights)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.grasping.occlusion import blockers, next_removal, optimal_next, perceived_relation
+from pipeline.grasping.params import OcclusionParams
+from pipeline.grasping.perception import Observation, Percept
+from pipeline.grasping.planners import GeometricPlanner, OraclePlanner, PlanningState
+
+PARAMS = OcclusionParams(border_px=3, height_margin_mm=4.0, min_overlap=0.3)
+SHAPE = (120, 160)
+
+
+def render(boxes: dict[str, tuple[int, int, int, int, float]]) -> tuple[list[Percept], np.ndarray]:
+    """A top view of axis-aligned boxes ``name: (row0, col0, row1, col1, top height m)``:
+    each pixel shows the highest box over it (its visible mask) at that box's height."""
+    heights = np.zeros(SHAPE)
+    owner = np.full(SHAPE, -1)
+    names = list(boxes)
+    for k, name in sorted(enumerate(names), key=lambda item: boxes[item[1]][4]):
+        r0, c0, r1, c1, top = boxes[name]
+        heights[r0:r1, c0:c1] = top
+        owner[r0:r1, c0:c1] = k
+    percepts = [Percept(name, name, owner == k, 1.0, k) for k, name in enumerate(names) if (owner == k).any()]
+    return percepts, heights
+
+
+def state(boxes: dict, target: str) -> PlanningState:
+    percepts, heights = render(boxes)
+    observation = Observation(np.zeros((*SHAPE, 3), np.uint8), np.ones(SHAPE, np.float32), np.eye(3), np.eye(4),
+                              np.full(SHAPE, -1, np.int32))
+    return PlanningState(observation, percepts, target, heights)
+
+
+def removal_order(boxes: dict, target: str) -> list[str]:
+    """Let the geometric planner pick until it picks the target; each pick removes the box."""
+    boxes = dict(boxes)
+    planner = GeometricPlanner(PARAMS)
+    order = []
+    while len(order) < 10:
+        s = state(boxes, target)
+        name = s.percepts[planner.choose(s).index].name
+        order.append(name)
+        if name == target:
+            return order
+        del boxes[name]
+    raise AssertionError(f"no end: {order}")
+
+
+def test_two_object_stack_removes_the_top_one_first():
+    boxes = {"base": (30, 30, 90, 130, 0.030), "nut": (45, 60, 70, 95, 0.045)}
+    assert perceived_relation([p.mask for p in state(boxes, "base").percepts], render(boxes)[1], PARAMS) == {(1, 0)}
+    assert removal_order(boxes, "base") == ["nut", "base"]
+    assert removal_order(boxes, "nut") == ["nut"]
+
+
+def test_three_object_stack_in_order_and_a_tall_neighbour_is_left_alone():
+    boxes = {"plate": (20, 20, 100, 110, 0.010),       # on the floor
+             "block": (35, 35, 85, 95, 0.040),         # on the plate
+             "cap": (50, 50, 70, 80, 0.055),           # on the block
+             "tower": (20, 112, 100, 150, 0.080)}      # beside the plate, taller, touching it
+    assert removal_order(boxes, "plate") == ["cap", "block", "plate"]
+    assert removal_order(boxes, "block") == ["cap", "block"]
+
+
+def test_a_hidden_target_makes_the_planner_dig_under_the_largest_free_object():
+    boxes = {"cover": (20, 20, 100, 110, 0.05), "small": (10, 120, 30, 140, 0.01)}
+    s = state(boxes, "ball")                      # the ball is not seen at all
+    assert s.percepts[GeometricPlanner(PARAMS).choose(s).index].name == "cover"
+
+
+def test_blockers_are_transitive_and_optimal_picks_are_the_free_ones():
+    relation = {("cap", "block"), ("block", "plate"), ("pin", "plate")}
+    assert blockers(relation, "plate") == {"cap", "block", "pin"}
+    assert optimal_next(relation, ["plate"]) == {"cap", "pin"}
+    # two copies of the target: only the shortest plan counts
+    assert optimal_next(relation | {("x", "plate2")}, ["plate", "plate2"]) == {"x"}
+    assert next_removal(relation, ["plate"], {"cap": 0.06, "block": 0.04, "pin": 0.02}) == "cap"
+    assert next_removal(set(), ["plate"], {}) == "plate"
+    assert next_removal(relation, [], {}) is None
+
+
+@pytest.mark.parametrize("scene_names, expected", [({0: "plate", 1: "block", 2: "cap"}, "cap")])
+def test_the_oracle_follows_the_simulators_relation(scene_names, expected):
+    boxes = {"plate": (20, 20, 100, 110, 0.01), "block": (35, 35, 85, 95, 0.04), "cap": (50, 50, 70, 80, 0.055)}
+    s = state(boxes, "plate")
+    s.true_relation = {(2, 1), (1, 0)}
+    s.true_heights = {0: 0.005, 1: 0.025, 2: 0.05}
+    s.scene_names = scene_names
+    assert s.percepts[OraclePlanner().choose(s).index].name == expected
