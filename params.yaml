@@ -188,6 +188,7 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
     runs: 3                  # runs a case, each in another held-out scene (paper 10)
     max_targets: 4           # a multi-hop answer's first targets kept
     prefer_buried: true      # run a case in the scenes where its first target is most buried
+    answers: predicted       # predicted: the QA model's answers drive the robot | gold: the reference answers
   gripper:                   # top-down grasps for the Panda hand (geometry from its collision shapes)
     max_width_mm: 76         # the fingers open 80 mm
     finger_depth_mm: [15, 8] # grip depths below the object's top tried, deepest first

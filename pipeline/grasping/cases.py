@@ -1,8 +1,9 @@
 """Planning cases: QA answers on the held-out products turned into grasp targets.
 
-A case is one held-out question whose *predicted* answer (the align stage's
-``reports/predictions/test.json``, what the assistant would tell the robot) names
-graspable objects that the scenes stage put in held-out scenes:
+A case is one held-out question whose answer names graspable objects that the scenes stage
+put in held-out scenes. The answer is the *predicted* one by default (the evaluate stage's
+``reports/predictions/test.json``, what the assistant would tell the robot), or the
+reference one with ``cases.answers: gold``:
 
 - single-hop: a single-hop question answered with exactly one graspable entity;
 - multi-hop: a multi-hop question whose answer lists two or more, kept in answer order
@@ -86,8 +87,9 @@ def planning_cases(predictions: list[dict], scenes: list[dict], params: CasesPar
             continue
         contents = [{o["name"] for o in s["objects"] if o["pose"] is not None} for s in test_scenes
                     if s["family"] == family]
-        targets = tuple(_graspable(record["prediction"], set().union(*contents)))
-        named = [e for e in record["prediction"].split(",") if e.strip()]
+        answer = record["prediction"] if params.answers == "predicted" else record["output"]
+        targets = tuple(_graspable(answer, set().union(*contents)))
+        named = [e for e in answer.split(",") if e.strip()]
         kind = record["kind"]
         if kind == "single" and (len(named) != 1 or len(targets) != 1) or kind == "multi" and len(targets) < 2:
             continue

@@ -29,12 +29,14 @@ class CasesParams:
     runs: int                  # runs a case, each in another held-out scene
     max_targets: int           # a multi-hop case keeps at most this many targets
     prefer_buried: bool        # rank a case's scenes by how buried its first target is
+    answers: str               # predicted (the QA model's answers) | gold (the reference answers)
 
     def __post_init__(self) -> None:
         for key in ("single", "multi"):
             _require(getattr(self, key) >= 0, f"cases.{key}", ">= 0", getattr(self, key))
         _require(self.runs >= 1, "cases.runs", ">= 1", self.runs)
         _require(self.max_targets >= 2, "cases.max_targets", ">= 2", self.max_targets)
+        _require(self.answers in ("predicted", "gold"), "cases.answers", "predicted or gold", self.answers)
 
 
 @dataclass(frozen=True)

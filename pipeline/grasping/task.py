@@ -21,7 +21,7 @@ origin with its length along x; the robot stands at ``robot_base_xyz_m`` facing 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -60,13 +60,13 @@ class BinPickConfig:
     contact_offset_mm: float = 2.0
     support_normal_deg: float = 50.0
     colour_jitter: float = 0.08
-    extra: dict = field(default_factory=dict)
 
 
 @register_env(ENV_ID, max_episode_steps=1_000_000)
 class BinPickEnv(BaseEnv):
-    """Dig parts out of a stacked tray. No reward: the grasp loop scores episodes itself
-    (``pipeline.grasping.episode``); :meth:`evaluate` reports which objects are held."""
+    """Dig parts out of a stacked tray. No reward and no success signal: the grasp loop
+    scores episodes itself (``pipeline.grasping.episode``), from :meth:`support` and the
+    gripper's hold."""
 
     SUPPORTED_ROBOTS = ["panda"]
     SUPPORTED_REWARD_MODES = ("none",)

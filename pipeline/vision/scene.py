@@ -84,6 +84,9 @@ class Studio:
     def __init__(self, params: ScenesParams):
         import sapien
 
+        # the default shader pack has the Position texture (depth); ManiSkill, once imported in
+        # the process, leaves the global choice at its "minimal" pack
+        sapien.render.set_camera_shader_dir("default")
         self.scene = sapien.Scene()
         self.floor_material = sapien.render.RenderMaterial(base_color=[0.6, 0.6, 0.6, 1.0], roughness=0.9)
         self.scene.add_ground(-TRAY_THICKNESS, render_material=self.floor_material)

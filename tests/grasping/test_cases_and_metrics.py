@@ -14,7 +14,7 @@ from pipeline.grasping.metrics import summarise, summarise_episodes
 from pipeline.grasping.params import CasesParams, grasp_params
 from tests.conftest import REPO
 
-CASES = CasesParams(single=5, multi=5, runs=2, max_targets=3, prefer_buried=True)
+CASES = CasesParams(single=5, multi=5, runs=2, max_targets=3, prefer_buried=True, answers="predicted")
 
 
 def scene(name: str, objects: list[str], on: list[list[int]], split: str = "test", family: str = "HTRV") -> dict:
@@ -49,11 +49,18 @@ def test_cases_come_from_answers_naming_objects_of_held_out_scenes():
     assert cases[0].question == "Which part is inserted first?" and cases[0].id == "single_0"
 
 
+def test_gold_answers_can_drive_the_cases_instead_of_the_predicted_ones():
+    wrong = [{**PREDICTIONS[0], "prediction": "HTRV16M_B0A_Step2"}]     # the model named no object
+    assert planning_cases(wrong, SCENES, CASES, seed=0) == []
+    gold = CasesParams(5, 5, 2, 3, True, "gold")
+    assert [c.targets for c in planning_cases(wrong, SCENES, gold, seed=0)] == [("Valve_Body",)]
+
+
 def test_runs_prefer_the_scenes_where_the_target_is_most_buried():
     case = planning_cases(PREDICTIONS, SCENES, CASES, seed=0)[0]
     runs = scenes_for_case(case, SCENES, CASES, seed=0)
     assert [s["scene"] for s in runs] == ["scene_0002", "scene_0001"]   # 2 objects on the body, then 1
-    three = scenes_for_case(case, SCENES, CasesParams(1, 1, 3, 3, True), seed=0)
+    three = scenes_for_case(case, SCENES, CasesParams(1, 1, 3, 3, True, "predicted"), seed=0)
     assert [s["scene"] for s in three] == ["scene_0002", "scene_0001", "scene_0002"]
 
 
