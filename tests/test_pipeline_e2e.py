@@ -164,9 +164,10 @@ def test_grasp_stage_runs_episodes_from_the_qa_answers(clone):
     run(["dvc", "repro", "grasp"], clone)
     metrics = json.loads((clone / "reports" / "grasp_metrics.json").read_text())
     assert set(metrics["settings"]) == {"geometric/ground_truth", "geometric/detector", "oracle/ground_truth"}
-    for setting in metrics["settings"].values():
-        assert setting["all"]["episodes"] >= 1 and setting["all"]["grasp_operations"] >= 1
-        assert 0.0 <= setting["all"]["grasp_success"] <= 1.0
+    for name, setting in metrics["settings"].items():
+        assert setting["all"]["episodes"] >= 1
+        if name.endswith("ground_truth"):    # the clone's one-epoch detector may see nothing at all
+            assert setting["all"]["grasp_operations"] >= 1 and 0.0 <= setting["all"]["grasp_success"] <= 1.0
     assert 0.0 <= metrics["oracle/ground_truth/single/opr"] <= 1.0
     episodes = json.loads((clone / "reports" / "grasp" / "episodes.json").read_text())
     assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values())
