@@ -150,7 +150,7 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
-  epochs: 32                 # measured: ~50 s an epoch on 2 cores for 224 images at 320
+  epochs: 20                 # ~50-70 s an epoch on 2 cores for 224 images at 320 (32 put the default repro far over an hour)
   imgsz: 320                 # training and prediction size (paper profile 640)
   batch: 8
   nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
@@ -215,3 +215,12 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
     max_reply_bytes: 8192
   workers: 2                 # parallel simulation processes (Prefect process pool)
   frame_strips: 3            # episodes a setting drawn as frame strips into reports/grasp/
+
+parallel:                    # running past one machine (docs/scaling.md)
+  task_runner: local         # scenes, grasp, evaluate tasks: local (each stage's own process pool; evaluate
+                             # scores in its own thread) | dask (prefect-dask: a Dask cluster)
+  dask_address: null         # dask: a scheduler such as tcp://10.0.0.5:8786 (workers share this repo's path
+                             # and environment); null: a local Dask cluster started for the stage
+  dask_workers: 2            # dask without an address: the local cluster's worker processes (one thread each)
+  align_processes: 1         # align: data-parallel training processes (torchrun; gloo on the CPU, one GPU a rank
+                             # with align.device cuda)

@@ -20,6 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from pipeline.config import load_params  # noqa: E402
+from pipeline.distributed.params import parallel_params  # noqa: E402
 from pipeline.vision.params import scenes_params  # noqa: E402
 from pipeline.vision.scene_flow import scenes_flow  # noqa: E402
 
@@ -32,7 +33,7 @@ def main() -> int:
     params = load_params()
     p = dataclasses.replace(scenes_params(params), scenes=args.n)
     with tempfile.TemporaryDirectory() as out:
-        result = scenes_flow(args.objects, p, params.seed, out)
+        result = scenes_flow(args.objects, p, params.seed, out, parallel_params(params))
     keys = ("scenes", "images", "workers_seen", "images_per_second", "render_s_per_image", "settle_s_mean", "seconds")
     print(json.dumps({k: result.summary[k] for k in keys}))
     return 0

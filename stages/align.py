@@ -1,20 +1,44 @@
 """DVC stage `align`: alignment tuning on data/qa/train.json -> models/qa/, reports/align.json
-and the training curve reports/align_curve.csv."""
+and the training curve reports/align_curve.csv.
 
-from pipeline.alignment.checkpoint import save_qa_model
-from pipeline.alignment.flows import align_flow
-from pipeline.config import load_params
-from pipeline.io import atomic_write_json, atomic_write_text
-from pipeline.orchestration import run_stage
+With ``parallel.align_processes`` > 1 the stage relaunches itself under ``torchrun`` (one
+process a core or GPU, data-parallel; docs/scaling.md) and rank 0 writes the outputs."""
+
+import dataclasses
+
+from pipeline.distributed import data_parallel
+
+data_parallel.separate_prefect_home()   # before pipeline.orchestration sets Prefect up
+
+from pipeline.alignment.checkpoint import save_qa_model  # noqa: E402
+from pipeline.alignment.flows import align_flow  # noqa: E402
+from pipeline.config import load_params  # noqa: E402
+from pipeline.distributed.params import parallel_params  # noqa: E402
+from pipeline.io import atomic_write_json, atomic_write_text  # noqa: E402
+from pipeline.orchestration import run_stage  # noqa: E402
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 
 
 def main() -> None:
     params = load_params()
+    processes = parallel_params(params).align_processes
+    if processes > 1 and not data_parallel.under_torchrun():
+        data_parallel.launch(__file__, processes)
+        return
     p = params.align
-    result = align_flow("data/qa/train.json", GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p,
-                        params.seed)
+    world = data_parallel.current_world()
+    if data_parallel.under_torchrun():
+        world, device = data_parallel.init_from_environment(p.device)
+        p = dataclasses.replace(p, device=device)
+    try:
+        result = align_flow("data/qa/train.json", GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p,
+                            params.seed)
+    finally:
+        data_parallel.finish()
+    if not world.is_main:
+        return
+    p = params.align       # as configured (a rank's cuda:N is not part of the model)
     save_qa_model("models/qa", result.model, p, params.text_encoder, result.dictionary, result.semantic,
                   graph_encoder_dir="models/graph_encoder", seed=params.seed)
     rows = ["epoch,loss,ce,penalty,choice_accuracy,seconds"]
@@ -26,6 +50,7 @@ def main() -> None:
         "train_pairs": result.examples, "outside_context_budget": result.outside_budget,
         "mean_context_tokens": round(result.mean_context, 2),
         "trainable_parameters": result.trainable_parameters,
+        "processes": world.size,
         "final_loss": round(last.loss, 5), "final_choice_accuracy": round(last.accuracy, 4),
         "seconds": round(result.seconds, 1),
     })

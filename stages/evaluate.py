@@ -4,6 +4,7 @@ reports/predictions/{test,random}.json."""
 
 from pipeline.alignment.flows import evaluate_flow
 from pipeline.config import load_params
+from pipeline.distributed.params import parallel_params
 from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
 
@@ -13,7 +14,7 @@ QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
 
 def main() -> None:
     params = load_params()
-    result = evaluate_flow("models/qa", QA_FILES, GRAPH_DIRS, params.align.device)
+    result = evaluate_flow("models/qa", QA_FILES, GRAPH_DIRS, params.align.device, parallel_params(params))
     with atomic_directory("reports/predictions") as tmp:
         for name, predictions in result.predictions.items():
             (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")

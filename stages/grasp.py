@@ -7,6 +7,7 @@ reports/grasp/ (every episode's record and frame strips of a few)."""
 from pathlib import Path
 
 from pipeline.config import load_params
+from pipeline.distributed.params import parallel_params
 from pipeline.grasping.cases import read_predictions
 from pipeline.grasping.grasp_flow import grasp_flow
 from pipeline.grasping.params import grasp_params
@@ -22,7 +23,7 @@ def main() -> None:
     predictions = read_predictions(PREDICTIONS)
     with atomic_directory("reports/grasp") as out:
         result = grasp_flow("data/objects", "data/scenes", predictions, "models/detector", scenes_params(params),
-                            grasp_params(params), params.seed, str(out))
+                            grasp_params(params), params.seed, str(out), parallel_params(params))
         atomic_write_json(Path(out) / "episodes.json", result.episodes)
     atomic_write_json("reports/grasp_metrics.json", result.metrics)
 

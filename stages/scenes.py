@@ -5,6 +5,7 @@ YOLO segmentation dataset), reports/scenes.json and example images in reports/sc
 from pathlib import Path
 
 from pipeline.config import load_params
+from pipeline.distributed.params import parallel_params
 from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
 from pipeline.vision.catalogue import read_catalogue
@@ -16,7 +17,7 @@ def main() -> None:
     params = load_params()
     p = scenes_params(params)
     with atomic_directory("data/scenes") as tmp, atomic_directory("reports/scenes") as examples:
-        result = scenes_flow("data/objects", p, params.seed, str(tmp))
+        result = scenes_flow("data/objects", p, params.seed, str(tmp), parallel_params(params))
         write_examples(tmp, result.plans, read_catalogue("data/objects"), p.enhanced_examples, Path(examples))
     atomic_write_json("reports/scenes.json", result.summary)
 

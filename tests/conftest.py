@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
 
-from pipeline.graphs.document import parse_bytes, parse_document
+# flows under test keep their Prefect state out of the repository's .prefect/ (which a
+# running `dvc repro` uses, and whose flow runs the report stage lists)
+os.environ.setdefault("PREFECT_HOME", tempfile.mkdtemp(prefix="assemmate-test-prefect-"))
+
+from pipeline.graphs.document import parse_bytes, parse_document  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -16,6 +16,8 @@ from pipeline.alignment.inference import QAEngine, score_records
 from pipeline.alignment.model import GraphQAModel
 from pipeline.alignment.training import EpochStats, TrainSettings, train
 from pipeline.config import AlignParams, checked_section
+from pipeline.distributed.params import ParallelParams
+from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.encoders.store import load_vectors
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.errors import ConfigError
@@ -129,16 +131,33 @@ def score_engine(name: str, engine, records: list[dict], graphs: dict[str, Knowl
 
 
 @stage_flow("evaluate")
-def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str], device: str) -> EvaluationResult:
-    """Score each QA file (held-out products, random graphs) one question at a time."""
+def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str], device: str,
+                  parallel: ParallelParams) -> EvaluationResult:
+    """Score each QA file (held-out products, random graphs) one question at a time.
+
+    ``parallel.task_runner``: local scores the sets one after the other in this thread;
+    dask scores each set as a task on the Dask cluster (each worker loads the model).
+    """
     graphs = graphs_by_id(graph_dirs)
     out = EvaluationResult({}, {})
-    # one set at a time, in this thread: each uses every core, and the timings must not
-    # share the CPU with a worker pool (measured: 0.10 s a question in a worker thread,
-    # 0.06 s in the main thread, same model)
-    for name, path in qa_files.items():
-        scored = run_inline(score_task, name, model_dir, quote(read_records(path)), quote(graphs), device)
-        out.predictions[name], out.metrics[name] = scored
+    names = list(qa_files)
+    if parallel.task_runner == "local":
+        # in this thread: each set uses every core, and the timings must not share the CPU
+        # with a worker pool (measured: 0.10 s a question in a worker thread, 0.06 s in the
+        # main thread, same model)
+        scored = [run_inline(score_task, name, model_dir, quote(read_records(qa_files[name])), quote(graphs), device)
+                  for name in names]
+    else:
+        logger = get_run_logger()
+        logger.info("scoring %d sets on %s", len(names), describe(parallel, local_workers=1))
+        with task_runner(parallel, local_workers=1) as runner:
+            futures = [runner.submit(score_task, {"name": name, "model_dir": model_dir,
+                                                  "records": quote(read_records(qa_files[name])),
+                                                  "graphs": quote(graphs), "device": device})
+                       for name in names]
+            scored = results(futures)
+    for name, (predictions, metrics) in zip(names, scored):
+        out.predictions[name], out.metrics[name] = predictions, metrics
     return out
 
 

@@ -3,6 +3,10 @@ frozen backbone with the AssemMate loss; AdamW with warm-up and cosine decay.
 
 Deterministic by seed: the example order of every epoch comes from ``random.Random(seed)``
 and parameter initialisation from ``torch.manual_seed(seed)`` (set before building the model).
+
+Data-parallel when a ``torch.distributed`` process group is initialised
+(:mod:`pipeline.distributed.data_parallel`): every rank walks the same batch order, takes
+its shard of each batch and DistributedDataParallel averages the gradients.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from transformers import get_cosine_schedule_with_warmup
 from pipeline.alignment.data import Example, QAInputs
 from pipeline.alignment.loss import alignment_loss
 from pipeline.alignment.model import GraphQAModel
+from pipeline.distributed.data_parallel import all_reduce_sum, current_world
 from pipeline.graphs.graph import KnowledgeGraph
 
 
@@ -82,39 +87,55 @@ def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs
     """Train in place on ``examples`` (those whose answer lies in their context).
 
     ``model`` is a :class:`GraphQAModel` or any module with its ``forward(batch) -> (logits,
-    targets)``, ``config.decoder`` and ``device`` (the text baselines' model).
+    targets)``, ``config.decoder`` and ``device`` (the text baselines' model). With a process
+    group, each rank's loss is weighted by its share of the global batch (so the averaged
+    gradient is the batch's) and the curve is the same on every rank.
     """
+    world = current_world()
     rng = random.Random(settings.seed)
     params = trainable_parameters(model)
     optimizer = torch.optim.AdamW(params, lr=settings.lr, weight_decay=settings.weight_decay)
     steps = settings.epochs * len(length_bucketed_batches(examples, settings.batch_size, random.Random(0)))
     schedule = get_cosine_schedule_with_warmup(optimizer, round(settings.warmup_fraction * steps), steps)
     decoder = model.config.decoder
+    forward = model
+    if world.size > 1:
+        # the frozen backbone has no gradients to sync; some projector rows miss some batches
+        forward = torch.nn.parallel.DistributedDataParallel(model, find_unused_parameters=True,
+                                                            forward_sync_buffers=False)
     curve = []
     for epoch in range(1, settings.epochs + 1):
         start = time.perf_counter()
         model.train()
-        sums = {"loss": 0.0, "ce": 0.0, "penalty": 0.0}
+        # summed over batches: each batch's loss parts weighted by this rank's share of it
+        loss_sum = ce_sum = penalty_sum = 0.0
         correct = scored = batches = 0
         for indices in length_bucketed_batches(examples, settings.batch_size, rng):
-            chunk = [examples[j] for j in indices]
+            mine = world.shard(indices)
+            share = len(mine) / len(indices)
+            # a rank with no example of a short last batch still joins the gradient sync
+            chunk = [examples[j] for j in mine or indices[:1]]
             batch = inputs.collate(chunk, graphs, decoder).to(model.device)
-            logits, targets = model(batch)
+            logits, targets = forward(batch)
             parts = alignment_loss(logits, targets, settings.penalty_lambda, settings.penalty_k,
                                    settings.penalty_max_ratio)
             optimizer.zero_grad(set_to_none=True)
-            parts.total.backward()
+            (parts.total * (share * world.size)).backward()
             torch.nn.utils.clip_grad_norm_(params, settings.grad_clip)
             optimizer.step()
             schedule.step()
+            batches += 1
+            if not mine:
+                continue
             valid = targets != -100
             correct += int((logits.argmax(-1)[valid] == targets[valid]).sum())
             scored += int(valid.sum())
-            sums["loss"] += float(parts.total.detach())
-            sums["ce"] += float(parts.ce.detach())
-            sums["penalty"] += float(parts.penalty.detach())
-            batches += 1
-        stats = EpochStats(epoch, sums["loss"] / batches, sums["ce"] / batches, sums["penalty"] / batches,
+            loss_sum += float(parts.total.detach()) * share
+            ce_sum += float(parts.ce.detach()) * share
+            penalty_sum += float(parts.penalty.detach()) * share
+        loss_sum, ce_sum, penalty_sum, correct, scored = all_reduce_sum(
+            [loss_sum, ce_sum, penalty_sum, correct, scored], model.device)
+        stats = EpochStats(epoch, loss_sum / batches, ce_sum / batches, penalty_sum / batches,
                            correct / max(1, scored), time.perf_counter() - start)
         curve.append(stats)
         log(f"epoch {epoch}/{settings.epochs}: loss {stats.loss:.4f} (ce {stats.ce:.4f}, penalty {stats.penalty:.5f}), "

@@ -19,6 +19,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from pipeline.distributed.params import ParallelParams
+from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.errors import AssemMateError
 from pipeline.grasping.cases import PlanningCase, planning_cases, scenes_for_case
 from pipeline.grasping.metrics import per_class, summarise
@@ -26,7 +28,6 @@ from pipeline.grasping.params import GraspParams
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
 from pipeline.vision.params import ScenesParams
-from pipeline.vision.scene_flow import workers_share_this_api
 from pipeline.vision.vulkan import ensure_vulkan
 
 _RUNNER = None        # one EpisodeRunner per worker process
@@ -150,9 +151,12 @@ def _flat(summary: dict) -> dict:
 
 @stage_flow("grasp")
 def grasp_flow(objects_dir: str, scenes_dir: str, predictions: list[dict], detector_dir: str,
-               scenes: ScenesParams, params: GraspParams, seed: int, frames_dir: str) -> GraspResult:
+               scenes: ScenesParams, params: GraspParams, seed: int, frames_dir: str,
+               parallel: ParallelParams) -> GraspResult:
     """Plan and run every episode; metrics and per-episode records. ``scenes`` (the
-    scenes stage's params) gives the tray, camera and relation settings the task matches."""
+    scenes stage's params) gives the tray, camera and relation settings the task matches;
+    the episode tasks run on ``parallel``'s task runner (``params.workers`` local processes
+    by default)."""
     logger = get_run_logger()
     start = time.perf_counter()
     classes = read_catalogue(objects_dir)
@@ -164,12 +168,10 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions: list[dict], detec
     specs = plan_episodes(cases, annotations, params, seed)
     use_detector = "detector" in params.perception
     chunks = [specs[i::params.workers * 3] for i in range(min(len(specs), params.workers * 3))]
-    logger.info("%d cases (%d single-hop, %d multi-hop) -> %d episodes in %d tasks on %d workers", len(cases),
+    logger.info("%d cases (%d single-hop, %d multi-hop) -> %d episodes in %d tasks on %s", len(cases),
                 sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases), len(specs),
-                len(chunks), params.workers)
-    from prefect.task_runners import ProcessPoolTaskRunner
-
-    with workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
+                len(chunks), describe(parallel, params.workers))
+    with task_runner(parallel, params.workers) as runner:
         futures = [runner.submit(run_chunk.with_options(retries=1),
                                  {"specs": chunk, "classes": quote(classes), "objects_dir": objects_dir,
                                   "scenes_dir": scenes_dir, "scenes": scenes, "params": params,

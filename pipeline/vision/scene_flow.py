@@ -7,16 +7,16 @@ keeps one :class:`Studio` for all the scenes it renders, so it compiles its shad
 
 from __future__ import annotations
 
-import contextlib
 import os
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from pipeline.distributed.params import ParallelParams
+from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.errors import AssemMateError, ConfigError
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
@@ -53,32 +53,6 @@ def _render_chunk(plans: list[ScenePlan], classes: list[ObjectClass], objects_di
 render_chunk = stage_task(name="render-scenes")(_render_chunk)
 
 
-@contextlib.contextmanager
-def workers_share_this_api() -> Iterator[None]:
-    """Point spawned worker processes at this process's Prefect API (its temporary server),
-    else each worker starts a temporary server of its own (seconds and a core each). Their
-    logs go to stderr only: shipped to the API, the last of them would race the temporary
-    server's shutdown. Used by every stage with a process pool (scenes, grasp)."""
-    previous = os.environ.get("PREFECT_API_URL")
-    previous_logging = os.environ.get("PREFECT_LOGGING_TO_API_ENABLED")
-    os.environ["PREFECT_LOGGING_TO_API_ENABLED"] = "false"
-    if not previous:
-        from prefect.server.api.server import SubprocessASGIServer
-
-        server = SubprocessASGIServer()   # the running temporary server of this process
-        if server.server_process is not None:
-            os.environ["PREFECT_API_URL"] = server.api_url
-    try:
-        yield
-    finally:
-        if previous is None:
-            os.environ.pop("PREFECT_API_URL", None)
-        if previous_logging is None:
-            os.environ.pop("PREFECT_LOGGING_TO_API_ENABLED", None)
-        else:
-            os.environ["PREFECT_LOGGING_TO_API_ENABLED"] = previous_logging
-
-
 @dataclass
 class ScenesResult:
     summary: dict             # reports/scenes.json
@@ -112,8 +86,9 @@ def _throughput(timings: list[dict], views: int) -> dict:
 
 
 @stage_flow("scenes")
-def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str) -> ScenesResult:
-    """Plan, render and label every scene into ``out`` (an empty directory)."""
+def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, parallel: ParallelParams) -> ScenesResult:
+    """Plan, render and label every scene into ``out`` (an empty directory); the render tasks
+    run on ``parallel``'s task runner (``params.workers`` local processes by default)."""
     logger = get_run_logger()
     start = time.perf_counter()
     icd = ensure_vulkan()
@@ -122,12 +97,10 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str) -> 
     make_layout(Path(out))
     (Path(out) / "yolo" / "data.yaml").write_text(data_yaml(classes), encoding="utf-8")
     chunks = [plans[i:i + params.scenes_per_task] for i in range(0, len(plans), params.scenes_per_task)]
-    logger.info("%d scenes x %d views in %d tasks on %d workers (Vulkan driver %s)", len(plans),
-                params.views_per_scene, len(chunks), params.workers, icd)
+    logger.info("%d scenes x %d views in %d tasks on %s (Vulkan driver %s)", len(plans),
+                params.views_per_scene, len(chunks), describe(parallel, params.workers), icd)
     task = render_chunk.with_options(retries=params.retries)
-    from prefect.task_runners import ProcessPoolTaskRunner
-
-    with workers_share_this_api(), ProcessPoolTaskRunner(max_workers=params.workers) as runner:
+    with task_runner(parallel, params.workers) as runner:
         futures = [runner.submit(task, {"plans": chunk, "classes": quote(classes), "objects_dir": objects_dir,
                                         "params": params, "out": out}) for chunk in chunks]
         try:
