@@ -137,10 +137,13 @@ stages:
       - data/random_graphs
       - data/embeddings/semantic
       - models/graph_encoder
+      - pipeline/distributed/data_parallel.py
+      - pipeline/distributed/params.py
     params:
       - seed
       - align
       - text_encoder
+      - parallel.align_processes
     outs:
       - models/qa
     metrics:
@@ -170,8 +173,13 @@ stages:
       - data/qa/random.json
       - data/graphs
       - data/random_graphs
+      - pipeline/distributed/params.py
+      - pipeline/distributed/task_runners.py
     params:
       - align.device
+      - parallel.task_runner
+      - parallel.dask_address
+      - parallel.dask_workers
     outs:
       - reports/predictions
     metrics:
@@ -209,6 +217,7 @@ stages:
         - pipeline/io.py
         - pipeline/errors.py
         - pipeline/metrics.py
+        - pipeline/distributed/data_parallel.py
         - data/documents
         - data/comparison/train.json
         - data/qa/test.json
@@ -246,6 +255,7 @@ stages:
         - pipeline/io.py
         - pipeline/errors.py
         - pipeline/metrics.py
+        - pipeline/distributed/data_parallel.py
         - data/comparison/train.json
         - data/qa/test.json
         - data/qa/random.json
@@ -271,7 +281,9 @@ stages:
     cmd: python stages/compare.py
     deps:
       - stages/compare.py
-      - pipeline/reporting
+      - pipeline/reporting/comparison.py
+      - pipeline/reporting/plots.py
+      - pipeline/reporting/provenance.py
       - pipeline/alignment/inference.py
       - pipeline/baselines/model.py
       - pipeline/qa/sampling.py
@@ -349,6 +361,8 @@ stages:
       - pipeline/vision/scene_flow.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
+      - pipeline/distributed/params.py
+      - pipeline/distributed/task_runners.py
       - pipeline/graphs
       - pipeline/orchestration.py
       - pipeline/config.py
@@ -358,6 +372,9 @@ stages:
     params:
       - seed
       - scenes
+      - parallel.task_runner
+      - parallel.dask_address
+      - parallel.dask_workers
     outs:
       - data/scenes
       - reports/scenes:
@@ -410,6 +427,8 @@ stages:
       - pipeline/vision/scene_flow.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
+      - pipeline/distributed/params.py
+      - pipeline/distributed/task_runners.py
       - pipeline/orchestration.py
       - pipeline/config.py
       - pipeline/io.py
@@ -421,6 +440,9 @@ stages:
     params:
       - seed
       - grasp
+      - parallel.task_runner
+      - parallel.dask_address
+      - parallel.dask_workers
       - scenes.tray_mm
       - scenes.image_width
       - scenes.image_height
@@ -432,4 +454,39 @@ stages:
           cache: false
     metrics:
       - reports/grasp_metrics.json:
+          cache: false
+
+  # One page for the whole run (reports/index.html, self-contained) and its Markdown twin.
+  report:
+    cmd: python stages/report.py
+    deps:
+      - stages/report.py
+      - pipeline/reporting
+      - pipeline/orchestration.py
+      - pipeline/config.py
+      - pipeline/io.py
+      - pipeline/errors.py
+      - reports/align.json
+      - reports/align_curve.csv
+      - reports/graph_encoder_loss.csv
+      - reports/qa_metrics.json
+      - reports/predictions/test.json
+      - reports/comparison.md
+      - reports/comparison/plots/scores.png
+      - reports/comparison/plots/latency.png
+      - reports/scenes.json
+      - reports/scenes
+      - reports/detector.json
+      - reports/detector_curve.csv
+      - reports/detector
+      - reports/grasp_metrics.json
+      - reports/grasp
+    params:
+      - align.device
+    outs:
+      - reports/README.md:
+          cache: false
+      - reports/index.html:
+          cache: false
+      - reports/plots:
           cache: false

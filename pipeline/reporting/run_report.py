@@ -1,0 +1,219 @@
+"""The run report's content as Markdown (reports/README.md): provenance first, then QA,
+the comparison, vision and grasping, with images linked relative to ``reports/``.
+
+Every section reads a stage's own report files; :func:`read_inputs` checks they exist and
+parse, naming the stage to rerun when not.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pipeline.errors import ConfigError
+from pipeline.reporting.run_record import FlowTiming, LockedStage
+
+# name -> file under reports/, the stage that writes it
+INPUTS = {
+    "qa_metrics": ("qa_metrics.json", "evaluate"),
+    "predictions": ("predictions/test.json", "evaluate"),
+    "align": ("align.json", "align"),
+    "comparison_md": ("comparison.md", "compare"),
+    "scenes": ("scenes.json", "scenes"),
+    "detector": ("detector.json", "detector"),
+    "grasp": ("grasp_metrics.json", "grasp"),
+}
+EXAMPLES = 4          # right and wrong example predictions each
+
+
+@dataclass
+class ReportInputs:
+    reports: Path
+    files: dict[str, object]            # INPUTS name -> parsed JSON (or Markdown text)
+    plots: list[Path]                   # rendered dvc plots (PNG under reports/)
+    locked: list[LockedStage]
+    timings: list[FlowTiming]
+    params_changed: dict[str, dict]
+    revision: str
+    machine: str
+    images: dict[str, list[Path]] = field(default_factory=dict)   # scenes / detector / grasp example images
+
+
+def read_inputs(reports: Path) -> dict[str, object]:
+    files = {}
+    for name, (rel, stage) in INPUTS.items():
+        path = reports / rel
+        try:
+            text = path.read_text(encoding="utf-8")
+            files[name] = text if rel.endswith(".md") else json.loads(text)
+        except (OSError, ValueError) as e:
+            raise ConfigError(f"{path}: cannot read ({e}); run `dvc repro {stage}`") from None
+    return files
+
+
+def example_images(reports: Path) -> dict[str, list[Path]]:
+    """The stages' example images: enhanced and raw scenes, detections, grasp frame strips."""
+    return {"enhanced": sorted((reports / "scenes").glob("enhanced_*.png")),
+            "scene": sorted((reports / "scenes").glob("example_*.png")),
+            "detected": sorted((reports / "detector").glob("detected_*.png")),
+            "strips": sorted((reports / "grasp").glob("*.png"))}
+
+
+def _table(headers: list[str], rows: list[list[object]]) -> str:
+    def cell(v: object) -> str:
+        if v is None:
+            return "–"
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return str(v).replace("|", "\\|").replace("\n", " ")
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f}"
+
+
+def _image(path: Path, reports: Path, alt: str) -> str:
+    return f"![{alt}]({path.relative_to(reports).as_posix()})"
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds / 60:.1f} min" if seconds >= 90 else f"{seconds:.0f} s"
+
+
+def provenance_section(r: ReportInputs) -> str:
+    by_stage = {t.stage: t for t in r.timings}
+    rows = []
+    for s in r.locked:
+        t = by_stage.get(s.name) or by_stage.get(s.name.split("@")[0])
+        outs = ", ".join(f"`{Path(p).name}` {md5[:8]}" for p, md5 in s.outs.items())
+        rows.append([s.name, f"`{s.entry_md5[:12]}`", outs or "–", _duration(t.seconds) if t else None,
+                     t.finished if t else None])
+    total = sum(t.seconds for t in r.timings if any(t.stage == s.name for s in r.locked))
+    changed = ([[f"`{k}`", json.dumps(v.get("old")), json.dumps(v.get("new"))]
+                for k, v in r.params_changed.items()])
+    parts = ["## What produced this report",
+             f"- git revision: `{r.revision}`",
+             f"- machine: {r.machine}",
+             f"- stage wall time, summed over the last flow run of each stage: {_duration(total)}",
+             "",
+             "Stages as `dvc.lock` records them (entry md5: the stage's command, dependencies, params and "
+             "outputs together; wall time: the stage's last Prefect flow run):",
+             "",
+             _table(["stage", "lock entry md5", "outputs (md5)", "wall time", "finished (UTC)"], rows),
+             "",
+             "Params that differ from the committed `params.yaml` (`dvc params diff`):",
+             ""]
+    parts.append(_table(["param", "committed", "this run"], changed) if changed
+                 else "none: the default profile as committed.")
+    return "\n".join(parts)
+
+
+def qa_section(r: ReportInputs) -> str:
+    metrics = r.files["qa_metrics"]
+    align = r.files["align"]
+    rows = [[name, m["questions"], m["single_hop"], m["multi_hop"], _pct(m["accuracy"]), _pct(m["nlcs"]),
+             _pct(m["wjaccard"]), _pct(m.get("multi_hop_exact")), m["context_tokens"], m["seconds_per_question"]]
+            for name, m in metrics.items()]
+    categories = sorted({c for m in metrics.values() for c in m.get("accuracy_by_category", {})})
+    by_category = [[c] + [_pct(m.get("accuracy_by_category", {}).get(c)) for m in metrics.values()]
+                   for c in categories]
+    levels = [[level, _pct(m["accuracy"]), _pct(m["nlcs"]), _pct(m["wjaccard"]), m["questions"]]
+              for level, m in metrics.get("random", {}).get("by_level", {}).items()]
+    return "\n".join([
+        "## Question answering",
+        f"The `align` stage trained on {align['train_pairs']} pairs ({align['mode']} mode, {align['decoder']} "
+        f"decoder, backbone `{align['backbone']}`, {align['trainable_parameters']} trainable parameters, "
+        f"{align.get('processes', 1)} training process(es)); final loss {align['final_loss']}. "
+        "Acc: single-hop exact match; nLCS and wJaccard: multi-hop answers (docs/metrics in DESIGN.md).",
+        "", _table(["set", "questions", "single-hop", "multi-hop", "Acc", "nLCS", "wJaccard", "multi-hop exact",
+                    "in-context tokens", "s / question"], rows),
+        "", "### Random graphs by level", "",
+        _table(["level", "Acc", "nLCS", "wJaccard", "questions"], levels) if levels else "no random-graph levels.",
+        "", "### Accuracy by question category", "",
+        _table(["category", *metrics], by_category)])
+
+
+def predictions_section(r: ReportInputs) -> str:
+    predictions = r.files["predictions"]
+    right = [p for p in predictions if p.get("correct")]
+    wrong = [p for p in predictions if not p.get("correct")]
+
+    def pick(items: list[dict]) -> list[dict]:
+        # spread over the file (its order: product by product), single- and multi-hop alike
+        step = max(1, len(items) // EXAMPLES)
+        return items[::step][:EXAMPLES]
+
+    def rows(items: list[dict]) -> list[list[object]]:
+        return [[p.get("kind"), p.get("category"), p["input"], p["output"], p["prediction"]] for p in pick(items)]
+    headers = ["kind", "category", "question", "reference", "prediction"]
+    return "\n".join([
+        "## Example predictions (held-out products)",
+        f"{len(right)} of {len(predictions)} answers match their reference exactly.", "",
+        "### Right", "", _table(headers, rows(right)) if right else "none.", "",
+        "### Wrong", "", _table(headers, rows(wrong)) if wrong else "none."])
+
+
+def comparison_section(r: ReportInputs) -> str:
+    """reports/comparison.md, its headings one level down (its images are relative to reports/ too)."""
+    text = re.sub(r"^(#+) ", lambda m: "#" + m.group(1) + " ", r.files["comparison_md"], flags=re.M)
+    return text.strip()
+
+
+def vision_section(r: ReportInputs) -> str:
+    scenes, det = r.files["scenes"], r.files["detector"]
+    splits = [[name, s.get("box_map50"), s.get("box_map50_95"), s.get("mask_map50"), s.get("mask_map50_95"),
+               s.get("classes_scored")] for name, s in det.get("splits", {}).items()]
+    parts = ["## Scenes and detector",
+             f"{scenes.get('scenes')} SAPIEN scenes, {scenes.get('images')} images "
+             f"({', '.join(f'{k} {v}' for k, v in scenes.get('images_by_split', {}).items())}), "
+             f"{scenes.get('labelled_objects')} labelled objects; "
+             f"{scenes.get('images_per_second')} images a second on {scenes.get('workers_seen')} workers.",
+             "",
+             f"YOLO11 segmentation (`{det['model']}`, {det['epochs']} epochs at {det['imgsz']} px on {det['device']}, "
+             f"{_duration(det['train_seconds'])} of training); scored split: {det['scored_split']}.",
+             "", _table(["split", "box mAP50", "box mAP50-95", "mask mAP50", "mask mAP50-95", "classes"], splits)]
+    imgs = r.images
+    for key, alt in (("enhanced", "an enhanced scene image"), ("scene", "a rendered scene (colours: instances)"),
+                     ("detected", "detections on a held-out image")):
+        if imgs.get(key):
+            parts += ["", f"**{alt.capitalize()}**", "", _image(imgs[key][0], r.reports, alt)]
+    return "\n".join(parts)
+
+
+def grasp_section(r: ReportInputs) -> str:
+    g = r.files["grasp"]
+    rows = []
+    for setting, kinds in g["settings"].items():
+        for kind in ("single", "multi", "all"):
+            m = kinds.get(kind)
+            if m:
+                rows.append([setting, kind, m["episodes"], _pct(m["opr"]), m["avg_steps"], m.get("optimal_steps"),
+                             _pct(m["grasp_success"]), _pct(m["target_success"])])
+    parts = ["## Grasping",
+             f"Robot {g['robot']} in ManiSkill ({g['sim_backend']}), {g['runs_per_case']} runs a case, "
+             f"{len(g['cases'])} planning cases from the QA answers; {_duration(g['seconds'])} in all. "
+             "OPR: the share of targets reached in the optimal number of grasps.",
+             "", _table(["planner / perception", "cases", "episodes", "OPR", "avg steps", "optimal steps",
+                         "grasp success", "target success"], rows)]
+    if r.images.get("strips"):
+        strip = r.images["strips"][0]
+        parts += ["", f"**An episode** (`{strip.stem}`)", "", _image(strip, r.reports, "episode frame strip")]
+    return "\n".join(parts)
+
+
+def plots_section(r: ReportInputs) -> str:
+    parts = ["## Plots (`dvc plots show`, rendered offline)"]
+    for p in r.plots:
+        parts += ["", f"**{p.stem}**", "", _image(p, r.reports, p.stem)]
+    return "\n".join(parts)
+
+
+def render_markdown(r: ReportInputs) -> str:
+    sections = [provenance_section(r), qa_section(r), predictions_section(r), comparison_section(r),
+                vision_section(r), grasp_section(r), plots_section(r)]
+    return "# AssemMate run report\n\n" + "\n\n".join(sections) + "\n"

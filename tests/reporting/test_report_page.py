@@ -1,0 +1,164 @@
+"""The run report: Markdown from the stages' report files, the self-contained HTML page,
+the lock's stage hashes and `dvc plots show` rendered offline."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pipeline.errors import ConfigError
+from pipeline.orchestration import stage_flow
+from pipeline.reporting.dvc_plots import render_dvc_plots
+from pipeline.reporting.html_page import render_html
+from pipeline.reporting.run_record import FlowTiming, changed_params, flow_timings, locked_stages
+from pipeline.reporting.run_report import ReportInputs, example_images, read_inputs, render_markdown
+
+PNG = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
+                    "1f15c4890000000d49444154789c6360f8ffff3f0005fe02fea7d6a4f50000000049454e44ae426082")
+
+
+def _metrics(**extra) -> dict:
+    return {"questions": 4, "single_hop": 3, "multi_hop": 1, "accuracy": 0.75, "nlcs": 0.5, "wjaccard": 0.6,
+            "multi_hop_exact": 0.0, "context_tokens": 120.0, "seconds_per_question": 0.04,
+            "accuracy_by_category": {"tool": 1.0, "next_step": 0.5}, **extra}
+
+
+def write_reports(root: Path) -> Path:
+    """A reports/ directory as the stages leave it, tiny."""
+    r = root / "reports"
+    files = {
+        "qa_metrics.json": {"test": _metrics(), "random": _metrics(by_level={"step": _metrics(), "operation": _metrics()})},
+        "predictions/test.json": [
+            {"input": "What tool is used in step 1 of the CV01S?", "output": "Torque Wrench",
+             "prediction": "Torque Wrench", "kind": "single", "category": "tool", "correct": 1.0},
+            {"input": "List the parts | tools of step 3", "output": "Valve Body, Spring Seat",
+             "prediction": "Valve Body", "kind": "multi", "category": "step_objects", "correct": 0.0}],
+        "align.json": {"mode": "anchored", "decoder": "pointer", "backbone": "package:x", "train_pairs": 64,
+                       "trainable_parameters": 1000, "processes": 2, "final_loss": 0.5},
+        "scenes.json": {"scenes": 3, "images": 6, "images_by_split": {"train": 2, "val": 2, "test": 2},
+                        "labelled_objects": 30, "images_per_second": 1.5, "workers_seen": 2},
+        "detector.json": {"model": "yolo11n-seg.yaml", "epochs": 1, "imgsz": 64, "device": "cpu", "train_seconds": 9.0,
+                          "scored_split": "test", "splits": {"test": {"box_map50": 0.1, "box_map50_95": 0.05,
+                                                                      "mask_map50": 0.1, "mask_map50_95": 0.04,
+                                                                      "classes_scored": 3}}},
+        "grasp_metrics.json": {"robot": "panda", "sim_backend": "physx_cpu", "runs_per_case": 1, "seconds": 30.0,
+                               "cases": [{"id": "c1"}],
+                               "settings": {"geometric/ground_truth": {
+                                   k: {"episodes": 1, "opr": 0.5, "avg_steps": 2.0, "optimal_steps": 1.0,
+                                       "grasp_success": 0.5, "target_success": 1.0} for k in ("single", "all")}}},
+    }
+    for name, data in files.items():
+        (r / name).parent.mkdir(parents=True, exist_ok=True)
+        (r / name).write_text(json.dumps(data))
+    (r / "comparison.md").write_text("# Comparison\n\n## Ablations\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\n"
+                                     "![scores](comparison/plots/scores.png)\n")
+    for image in ("comparison/plots/scores.png", "scenes/enhanced_0.png", "scenes/example_0.png",
+                  "detector/detected_0.png", "grasp/geometric_ground_truth_single_0_run0.png", "plots/align_curve.png"):
+        (r / image).parent.mkdir(parents=True, exist_ok=True)
+        (r / image).write_bytes(PNG)
+    return r
+
+
+def report_inputs(r: Path, **changes) -> ReportInputs:
+    values = dict(reports=r, files=read_inputs(r), plots=[r / "plots" / "align_curve.png"], locked=[],
+                  timings=[FlowTiming("align", 1500.0, "2026-12-16T05:00:00+00:00")],
+                  params_changed={"qa.train_pairs": {"old": 6000, "new": 400}}, revision="abc1234",
+                  machine="2 CPU cores", images=example_images(r))
+    return ReportInputs(**{**values, **changes})
+
+
+def test_markdown_has_every_section_and_only_local_images(tmp_path):
+    r = write_reports(tmp_path)
+    text = render_markdown(report_inputs(r))
+    for heading in ("## What produced this report", "## Question answering", "### Random graphs by level",
+                    "## Example predictions", "### Right", "### Wrong", "## Comparison", "### Ablations",
+                    "## Scenes and detector", "## Grasping", "## Plots"):
+        assert re.search(f"^{re.escape(heading)}\\b", text, re.M), heading
+    assert "`qa.train_pairs` | 6000 | 400" in text and "`abc1234`" in text
+    assert "List the parts \\| tools of step 3" in text        # a | in a cell is escaped
+    for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (r / image).is_file(), image
+    assert "scenes/enhanced_0.png" in text and "grasp/geometric_ground_truth_single_0_run0.png" in text
+
+
+def test_default_profile_says_so(tmp_path):
+    text = render_markdown(report_inputs(write_reports(tmp_path), params_changed={}))
+    assert "none: the default profile as committed." in text
+
+
+def test_html_page_is_self_contained(tmp_path):
+    r = write_reports(tmp_path)
+    page = render_html(render_markdown(report_inputs(r)), r)
+    assert page.startswith("<!DOCTYPE html>") and "<table>" in page
+    sources = re.findall(r'<img[^>]*\bsrc="([^"]+)"', page)
+    assert len(sources) == 6 and all(s.startswith("data:image/png;base64,") for s in sources)
+    assert not re.search(r'(src|href)="(https?:)?//', page)   # nothing to fetch: opens offline
+
+
+def test_a_missing_image_or_report_file_is_a_clear_error(tmp_path):
+    r = write_reports(tmp_path)
+    with pytest.raises(ConfigError, match="not a file under"):
+        render_html("![x](plots/missing.png)", r)
+    (r / "grasp_metrics.json").unlink()
+    with pytest.raises(ConfigError, match=r"grasp_metrics.json: cannot read .*dvc repro grasp"):
+        read_inputs(r)
+
+
+def test_locked_stages_hash_each_entry(tmp_path):
+    lock = tmp_path / "dvc.lock"
+    lock.write_text("schema: '2.0'\nstages:\n  ingest:\n    cmd: python stages/ingest.py\n    outs:\n"
+                    "    - path: data/graphs\n      md5: abc.dir\n  split:\n    cmd: python stages/split.py\n")
+    stages = locked_stages(lock)
+    assert [s.name for s in stages] == ["ingest", "split"] and stages[0].outs == {"data/graphs": "abc.dir"}
+    before = stages[0].entry_md5
+    lock.write_text(lock.read_text().replace("abc.dir", "abd.dir"))
+    assert locked_stages(lock)[0].entry_md5 != before
+    assert locked_stages(tmp_path / "none.lock") == []
+
+
+def _git_dvc_repo(root: Path) -> None:
+    for cmd in (["git", "init", "-q"], [sys.executable, "-m", "dvc", "init", "-q"]):
+        subprocess.run(cmd, cwd=root, check=True, capture_output=True)
+
+
+def test_changed_params_is_dvc_params_diff_against_the_commit(tmp_path, monkeypatch):
+    _git_dvc_repo(tmp_path)
+    (tmp_path / "params.yaml").write_text("qa:\n  train_pairs: 6000\n  seed: 1\n")
+    (tmp_path / "dvc.yaml").write_text("stages:\n  qa:\n    cmd: echo\n    params: [qa]\n")
+    subprocess.run(["git", "add", "-A"], cwd=tmp_path, check=True)
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c"], cwd=tmp_path, check=True)
+    monkeypatch.chdir(tmp_path)
+    assert changed_params() == {}
+    (tmp_path / "params.yaml").write_text("qa:\n  train_pairs: 400\n  seed: 1\n")
+    assert changed_params() == {"qa.train_pairs": {"old": 6000, "new": 400}}
+
+
+def test_dvc_plots_render_to_png_offline(tmp_path, monkeypatch):
+    _git_dvc_repo(tmp_path)
+    (tmp_path / "curve.csv").write_text("epoch,loss\n1,2.0\n2,1.0\n3,0.5\n")
+    (tmp_path / "dvc.yaml").write_text("plots:\n  - curve.csv:\n      x: epoch\n      y: loss\n")
+    monkeypatch.chdir(tmp_path)
+    rendered = render_dvc_plots(tmp_path / "out")
+    assert [p.source for p in rendered] == ["curve.csv"]
+    assert rendered[0].image.read_bytes()[:4] == b"\x89PNG" and rendered[0].image.stat().st_size > 1000
+
+
+@stage_flow("timed")
+def _timed() -> None:
+    return None
+
+
+@stage_flow("timings")
+def _timings() -> list[FlowTiming]:
+    return flow_timings()
+
+
+def test_flow_timings_list_each_flows_last_run():
+    _timed()
+    timings = {t.stage: t for t in _timings()}
+    assert "timed" in timings and timings["timed"].seconds >= 0
