@@ -90,7 +90,7 @@ def provenance_section(r: ReportInputs) -> str:
     rows = []
     for s in r.locked:
         t = by_stage.get(s.name) or by_stage.get(s.name.split("@")[0])
-        outs = ", ".join(f"`{Path(p).name}` {md5[:8]}" for p, md5 in s.outs.items())
+        outs = ", ".join(f"`{p}` {md5[:8]}" for p, md5 in s.outs.items())
         rows.append([s.name, f"`{s.entry_md5[:12]}`", outs or "–", _duration(t.seconds) if t else None,
                      t.finished if t else None])
     total = sum(t.seconds for t in r.timings if any(t.stage == s.name for s in r.locked))
@@ -116,6 +116,7 @@ def provenance_section(r: ReportInputs) -> str:
 def qa_section(r: ReportInputs) -> str:
     metrics = r.files["qa_metrics"]
     align = r.files["align"]
+    processes = align.get("processes", 1)      # data-parallel ranks (parallel.align_processes)
     rows = [[name, m["questions"], m["single_hop"], m["multi_hop"], _pct(m["accuracy"]), _pct(m["nlcs"]),
              _pct(m["wjaccard"]), _pct(m.get("multi_hop_exact")), m["context_tokens"], m["seconds_per_question"]]
             for name, m in metrics.items()]
@@ -128,8 +129,9 @@ def qa_section(r: ReportInputs) -> str:
         "## Question answering",
         f"The `align` stage trained on {align['train_pairs']} pairs ({align['mode']} mode, {align['decoder']} "
         f"decoder, backbone `{align['backbone']}`, {align['trainable_parameters']} trainable parameters, "
-        f"{align.get('processes', 1)} training process(es)); final loss {align['final_loss']}. "
-        "Acc: single-hop exact match; nLCS and wJaccard: multi-hop answers (docs/metrics in DESIGN.md).",
+        f"{processes} training process{'es' if processes > 1 else ''}); "
+        f"final loss {align['final_loss']}. Acc: single-hop exact match; nLCS and wJaccard: multi-hop answers "
+        "(definitions: DESIGN.md).",
         "", _table(["set", "questions", "single-hop", "multi-hop", "Acc", "nLCS", "wJaccard", "multi-hop exact",
                     "in-context tokens", "s / question"], rows),
         "", "### Random graphs by level", "",
@@ -148,8 +150,12 @@ def predictions_section(r: ReportInputs) -> str:
         step = max(1, len(items) // EXAMPLES)
         return items[::step][:EXAMPLES]
 
+    def short(text: str, limit: int = 160) -> str:
+        return text if len(text) <= limit else text[:limit - 1] + "…"
+
     def rows(items: list[dict]) -> list[list[object]]:
-        return [[p.get("kind"), p.get("category"), p["input"], p["output"], p["prediction"]] for p in pick(items)]
+        return [[p.get("kind"), p.get("category"), p["input"], short(p["output"]), short(p["prediction"])]
+                for p in pick(items)]
     headers = ["kind", "category", "question", "reference", "prediction"]
     return "\n".join([
         "## Example predictions (held-out products)",
@@ -197,8 +203,8 @@ def grasp_section(r: ReportInputs) -> str:
     parts = ["## Grasping",
              f"Robot {g['robot']} in ManiSkill ({g['sim_backend']}), {g['runs_per_case']} runs a case, "
              f"{len(g['cases'])} planning cases from the QA answers; {_duration(g['seconds'])} in all. "
-             "OPR: the share of targets reached in the optimal number of grasps.",
-             "", _table(["planner / perception", "cases", "episodes", "OPR", "avg steps", "optimal steps",
+             "OPR: grasp operations that lie on an optimal removal plan / all grasp operations (DESIGN.md).",
+             "", _table(["planner / perception", "case kind", "episodes", "OPR", "avg steps", "optimal steps",
                          "grasp success", "target success"], rows)]
     if r.images.get("strips"):
         strip = r.images["strips"][0]
