@@ -8,7 +8,6 @@ from pathlib import Path
 
 from pipeline.config import load_params
 from pipeline.distributed.params import parallel_params
-from pipeline.grasping.cases import read_predictions
 from pipeline.grasping.grasp_flow import grasp_flow
 from pipeline.grasping.params import grasp_params
 from pipeline.io import atomic_directory, atomic_write_json
@@ -20,9 +19,8 @@ PREDICTIONS = Path("reports/predictions/test.json")
 
 def main() -> None:
     params = load_params()
-    predictions = read_predictions(PREDICTIONS)
     with atomic_directory("reports/grasp") as out:
-        result = grasp_flow("data/objects", "data/scenes", predictions, "models/detector", scenes_params(params),
+        result = grasp_flow("data/objects", "data/scenes", str(PREDICTIONS), "models/detector", scenes_params(params),
                             grasp_params(params), params.seed, str(out), parallel_params(params))
         atomic_write_json(Path(out) / "episodes.json", result.episodes)
     atomic_write_json("reports/grasp_metrics.json", result.metrics)

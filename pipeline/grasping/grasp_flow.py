@@ -22,7 +22,7 @@ import numpy as np
 from pipeline.distributed.params import ParallelParams
 from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.errors import AssemMateError
-from pipeline.grasping.cases import PlanningCase, planning_cases, scenes_for_case
+from pipeline.grasping.cases import PlanningCase, planning_cases, read_predictions, scenes_for_case
 from pipeline.grasping.metrics import per_class, summarise
 from pipeline.grasping.params import GraspParams
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
@@ -150,10 +150,12 @@ def _flat(summary: dict) -> dict:
 
 
 @stage_flow("grasp")
-def grasp_flow(objects_dir: str, scenes_dir: str, predictions: list[dict], detector_dir: str,
+def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detector_dir: str,
                scenes: ScenesParams, params: GraspParams, seed: int, frames_dir: str,
                parallel: ParallelParams) -> GraspResult:
-    """Plan and run every episode; metrics and per-episode records. ``scenes`` (the
+    """Plan and run every episode; metrics and per-episode records. The planning cases come
+    from the QA answers in ``predictions_path`` (read here: as a flow parameter the list
+    can outgrow what the Prefect API accepts, 512 KB). ``scenes`` (the
     scenes stage's params) gives the tray, camera and relation settings the task matches;
     the episode tasks run on ``parallel``'s task runner (``params.workers`` local processes
     by default)."""
@@ -161,7 +163,7 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions: list[dict], detec
     start = time.perf_counter()
     classes = read_catalogue(objects_dir)
     annotations = [json.loads(p.read_text()) for p in sorted((Path(scenes_dir) / "annotations").glob("*.json"))]
-    cases = planning_cases(predictions, annotations, params.cases, seed)
+    cases = planning_cases(read_predictions(predictions_path), annotations, params.cases, seed)
     if not cases:
         raise GraspRunError("no planning case: no held-out question's answer names objects of a test scene "
                             "(check scenes.products against split.test_products)")
