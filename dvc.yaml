@@ -6,11 +6,20 @@ stages:
     cmd: python stages/ingest.py
     deps:
       - stages/ingest.py
-      - pipeline/graphs
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
       - pipeline/errors.py
+      - pipeline/graphs
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
       - data/documents
     params:
       - ingest
@@ -26,11 +35,27 @@ stages:
     cmd: python stages/split.py
     deps:
       - stages/split.py
-      - pipeline/graphs
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
       - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/document.py
+      - pipeline/graphs/flows.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/random_graphs.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/graphs/subgraphs.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
       - data/graphs
     params:
       - seed
@@ -47,13 +72,31 @@ stages:
     cmd: python stages/qa.py
     deps:
       - stages/qa.py
-      - pipeline/qa
-      - pipeline/graphs
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
       - pipeline/metrics.py
       - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
-      - pipeline/errors.py
+      - pipeline/params
+      - pipeline/qa/__init__.py
+      - pipeline/qa/facts.py
+      - pipeline/qa/flows.py
+      - pipeline/qa/mentions.py
+      - pipeline/qa/paraphrase.py
+      - pipeline/qa/synthesis.py
+      - pipeline/qa/templates.py
       - data/graphs
       - data/subgraphs
       - data/random_graphs
@@ -71,12 +114,29 @@ stages:
     cmd: python stages/text_encoder.py
     deps:
       - stages/text_encoder.py
-      - pipeline/encoders
-      - pipeline/graphs
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/flows.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/vocabulary.py
       - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
       - data/graphs
       - data/subgraphs
       - data/random_graphs
@@ -93,12 +153,30 @@ stages:
     cmd: python stages/graph_encoder.py
     deps:
       - stages/graph_encoder.py
-      - pipeline/encoders
-      - pipeline/graphs
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/checkpoint.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/flows.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/vocabulary.py
       - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
       - data/graphs
       - data/subgraphs
       - data/random_graphs
@@ -122,23 +200,38 @@ stages:
     cmd: python stages/align.py
     deps:
       - stages/align.py
+      - pipeline/__init__.py
       - pipeline/alignment
-      - pipeline/encoders
-      - pipeline/graphs
-      - pipeline/qa/mentions.py
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/distributed
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/checkpoint.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/tokens.py
+      - pipeline/encoders/vocabulary.py
       - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
       - pipeline/metrics.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/qa/__init__.py
+      - pipeline/qa/mentions.py
+      - pipeline/qa/sampling.py
       - data/qa/train.json
       - data/graphs
       - data/subgraphs
       - data/random_graphs
       - data/embeddings/semantic
       - models/graph_encoder
-      - pipeline/distributed/data_parallel.py
-      - pipeline/distributed/params.py
     params:
       - seed
       - align
@@ -159,22 +252,37 @@ stages:
     cmd: python stages/evaluate.py
     deps:
       - stages/evaluate.py
+      - pipeline/__init__.py
       - pipeline/alignment
-      - pipeline/encoders
-      - pipeline/graphs
-      - pipeline/qa/mentions.py
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/distributed
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/checkpoint.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/tokens.py
+      - pipeline/encoders/vocabulary.py
       - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
       - pipeline/metrics.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/qa/__init__.py
+      - pipeline/qa/mentions.py
+      - pipeline/qa/sampling.py
       - models/qa
       - data/qa/test.json
       - data/qa/random.json
       - data/graphs
       - data/random_graphs
-      - pipeline/distributed/params.py
-      - pipeline/distributed/task_runners.py
     params:
       - align.device
       - parallel.task_runner
@@ -192,6 +300,20 @@ stages:
     cmd: python stages/comparison_train.py
     deps:
       - stages/comparison_train.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/errors.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/qa/__init__.py
       - pipeline/qa/sampling.py
       - data/qa/train.json
     params:
@@ -206,18 +328,33 @@ stages:
       cmd: python stages/baseline.py ${item}
       deps:
         - stages/baseline.py
-        - pipeline/baselines
+        - pipeline/__init__.py
         - pipeline/alignment
-        - pipeline/encoders
-        - pipeline/graphs
+        - pipeline/baselines
+        - pipeline/distributed
+        - pipeline/encoders/__init__.py
+        - pipeline/encoders/checkpoint.py
+        - pipeline/encoders/choices.py
+        - pipeline/encoders/compgcn.py
+        - pipeline/encoders/link_prediction.py
+        - pipeline/encoders/store.py
+        - pipeline/encoders/text.py
+        - pipeline/encoders/tokens.py
+        - pipeline/encoders/vocabulary.py
+        - pipeline/errors.py
+        - pipeline/graphs/__init__.py
+        - pipeline/graphs/graph.py
+        - pipeline/graphs/schema.py
+        - pipeline/graphs/store.py
+        - pipeline/grasping/__init__.py
+        - pipeline/grasping/choices.py
+        - pipeline/io.py
+        - pipeline/metrics.py
+        - pipeline/orchestration.py
+        - pipeline/params
+        - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
-        - pipeline/orchestration.py
-        - pipeline/config.py
-        - pipeline/io.py
-        - pipeline/errors.py
-        - pipeline/metrics.py
-        - pipeline/distributed/data_parallel.py
         - data/documents
         - data/comparison/train.json
         - data/qa/test.json
@@ -245,17 +382,32 @@ stages:
       cmd: python stages/ablate.py ${key}
       deps:
         - stages/ablate.py
+        - pipeline/__init__.py
         - pipeline/alignment
-        - pipeline/encoders
-        - pipeline/graphs
+        - pipeline/distributed
+        - pipeline/encoders/__init__.py
+        - pipeline/encoders/checkpoint.py
+        - pipeline/encoders/choices.py
+        - pipeline/encoders/compgcn.py
+        - pipeline/encoders/link_prediction.py
+        - pipeline/encoders/store.py
+        - pipeline/encoders/text.py
+        - pipeline/encoders/tokens.py
+        - pipeline/encoders/vocabulary.py
+        - pipeline/errors.py
+        - pipeline/graphs/__init__.py
+        - pipeline/graphs/graph.py
+        - pipeline/graphs/schema.py
+        - pipeline/graphs/store.py
+        - pipeline/grasping/__init__.py
+        - pipeline/grasping/choices.py
+        - pipeline/io.py
+        - pipeline/metrics.py
+        - pipeline/orchestration.py
+        - pipeline/params
+        - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
-        - pipeline/orchestration.py
-        - pipeline/config.py
-        - pipeline/io.py
-        - pipeline/errors.py
-        - pipeline/metrics.py
-        - pipeline/distributed/data_parallel.py
         - data/comparison/train.json
         - data/qa/test.json
         - data/qa/random.json
@@ -281,17 +433,46 @@ stages:
     cmd: python stages/compare.py
     deps:
       - stages/compare.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/backbone.py
+      - pipeline/alignment/choices.py
+      - pipeline/alignment/context.py
+      - pipeline/alignment/data.py
+      - pipeline/alignment/generation.py
+      - pipeline/alignment/inference.py
+      - pipeline/alignment/linking.py
+      - pipeline/alignment/model.py
+      - pipeline/alignment/pointer.py
+      - pipeline/alignment/projectors.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/model.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/tokens.py
+      - pipeline/encoders/vocabulary.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/metrics.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/qa/__init__.py
+      - pipeline/qa/mentions.py
+      - pipeline/qa/sampling.py
+      - pipeline/reporting/__init__.py
       - pipeline/reporting/comparison.py
       - pipeline/reporting/plots.py
       - pipeline/reporting/provenance.py
-      - pipeline/alignment/inference.py
-      - pipeline/baselines/model.py
-      - pipeline/qa/sampling.py
-      - pipeline/metrics.py
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
-      - pipeline/errors.py
       - data/qa/test.json
       - data/qa/random.json
       - reports/align.json
@@ -330,14 +511,28 @@ stages:
     cmd: python stages/objects.py
     deps:
       - stages/objects.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/objects.py
       - pipeline/vision/primitives.py
       - pipeline/vision/shapes.py
-      - pipeline/graphs
-      - pipeline/orchestration.py
-      - pipeline/io.py
-      - pipeline/errors.py
       - data/graphs
     outs:
       - data/objects
@@ -349,25 +544,35 @@ stages:
     cmd: python stages/scenes.py
     deps:
       - stages/scenes.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/distributed/task_runners.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/dataset.py
       - pipeline/vision/enhance.py
       - pipeline/vision/labels.py
       - pipeline/vision/objects.py
       - pipeline/vision/offline.py
-      - pipeline/vision/params.py
       - pipeline/vision/primitives.py
       - pipeline/vision/scene.py
       - pipeline/vision/scene_flow.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
-      - pipeline/distributed/params.py
-      - pipeline/distributed/task_runners.py
-      - pipeline/graphs
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
-      - pipeline/errors.py
       - data/objects
     params:
       - seed
@@ -387,15 +592,24 @@ stages:
     cmd: python stages/detector.py
     deps:
       - stages/detector.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/errors.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/vision/__init__.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
       - pipeline/vision/offline.py
-      - pipeline/vision/params.py
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
-      - pipeline/errors.py
       - data/scenes
     params:
       - seed
@@ -417,22 +631,32 @@ stages:
     cmd: python stages/grasp.py
     deps:
       - stages/grasp.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/distributed/task_runners.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
       - pipeline/grasping
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/detector.py
       - pipeline/vision/enhance.py
+      - pipeline/vision/objects.py
       - pipeline/vision/offline.py
-      - pipeline/vision/params.py
+      - pipeline/vision/primitives.py
       - pipeline/vision/scene.py
-      - pipeline/vision/scene_flow.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
-      - pipeline/distributed/params.py
-      - pipeline/distributed/task_runners.py
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
-      - pipeline/errors.py
       - data/objects
       - data/scenes
       - models/detector
@@ -461,11 +685,26 @@ stages:
     cmd: python stages/report.py
     deps:
       - stages/report.py
-      - pipeline/reporting
-      - pipeline/orchestration.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/__init__.py
+      - pipeline/alignment/__init__.py
+      - pipeline/alignment/choices.py
+      - pipeline/distributed/__init__.py
+      - pipeline/distributed/choices.py
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/choices.py
       - pipeline/errors.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/reporting/__init__.py
+      - pipeline/reporting/dvc_plots.py
+      - pipeline/reporting/html_page.py
+      - pipeline/reporting/provenance.py
+      - pipeline/reporting/report_flow.py
+      - pipeline/reporting/run_record.py
+      - pipeline/reporting/run_report.py
       - reports/align.json
       - reports/align_curve.csv
       - reports/graph_encoder_loss.csv

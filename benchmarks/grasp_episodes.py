@@ -20,13 +20,11 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from pipeline.config import load_params  # noqa: E402
 from pipeline.grasping.cases import planning_cases, read_predictions, scenes_for_case  # noqa: E402
 from pipeline.grasping.grasp_flow import _runner  # noqa: E402
-from pipeline.grasping.params import grasp_params  # noqa: E402
 from pipeline.grasping.planners import GeometricPlanner  # noqa: E402
+from pipeline.params import load_params  # noqa: E402
 from pipeline.vision.catalogue import read_catalogue  # noqa: E402
-from pipeline.vision.params import scenes_params  # noqa: E402
 
 
 def main() -> int:
@@ -34,10 +32,10 @@ def main() -> int:
     parser.add_argument("-n", type=int, default=4, help="planning cases to run")
     args = parser.parse_args()
     params = load_params()
-    grasp = grasp_params(params)
+    grasp = params.grasp
     annotations = [json.loads(p.read_text()) for p in sorted(Path("data/scenes/annotations").glob("*.json"))]
     cases = planning_cases(read_predictions("reports/predictions/test.json"), annotations, grasp.cases, params.seed)
-    runner = _runner(read_catalogue("data/objects"), "data/objects", scenes_params(params), grasp, None)
+    runner = _runner(read_catalogue("data/objects"), "data/objects", params.scenes, grasp, None)
     planner = GeometricPlanner(grasp.occlusion)
     scenes = {c.id: scenes_for_case(c, annotations, grasp.cases, params.seed)[0] for c in cases[:args.n]}
     runner.run(cases[0], scenes[cases[0].id], planner, "ground_truth")      # warm-up

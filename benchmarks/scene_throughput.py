@@ -10,7 +10,6 @@ summary. Target on 2 CPU cores: >= 2 images a second after each worker's first s
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import tempfile
@@ -19,9 +18,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from pipeline.config import load_params  # noqa: E402
-from pipeline.distributed.params import parallel_params  # noqa: E402
-from pipeline.vision.params import scenes_params  # noqa: E402
+from pipeline.params import load_params  # noqa: E402
 from pipeline.vision.scene_flow import scenes_flow  # noqa: E402
 
 
@@ -31,9 +28,9 @@ def main() -> int:
     parser.add_argument("--objects", default="data/objects", help="the objects stage's output")
     args = parser.parse_args()
     params = load_params()
-    p = dataclasses.replace(scenes_params(params), scenes=args.n)
+    p = params.scenes.model_copy(update={"scenes": args.n})
     with tempfile.TemporaryDirectory() as out:
-        result = scenes_flow(args.objects, p, params.seed, out, parallel_params(params))
+        result = scenes_flow(args.objects, p, params.seed, out, params.parallel)
     keys = ("scenes", "images", "workers_seen", "images_per_second", "render_s_per_image", "settle_s_mean", "seconds")
     print(json.dumps({k: result.summary[k] for k in keys}))
     return 0

@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from pipeline.cli import profile_overrides  # noqa: E402
-from pipeline.config import apply_overrides  # noqa: E402
+from pipeline.params import apply_overrides  # noqa: E402
 
 ORDER = ("ingest", "split", "qa", "text_encoder", "graph_encoder")
 

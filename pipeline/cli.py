@@ -14,8 +14,8 @@ from pathlib import Path
 
 import yaml
 
-from pipeline.config import PARAMS_FILE, apply_overrides
 from pipeline.errors import AssemMateError, ConfigError, DocumentErrors
+from pipeline.params import PARAMS_FILE, apply_overrides, validate_params
 
 PROFILES_DIR = Path("profiles")
 
@@ -63,7 +63,10 @@ def cmd_profile(args: argparse.Namespace) -> int:
     overrides = profile_overrides(args.name)
     params = yaml.safe_load(PARAMS_FILE.read_text(encoding="utf-8")) if PARAMS_FILE.is_file() else None
     if params is not None:
-        apply_overrides(params, overrides)          # every key must exist in params.yaml
+        # every key must exist in params.yaml, and the result must validate like params.yaml
+        # (a cuda device is for the machine the profile runs on, not necessarily this one)
+        validate_params(apply_overrides(params, overrides), f"{PARAMS_FILE} with profiles/{args.name}.yaml",
+                        check_devices=False)
     flags = []
     for key, value in overrides.items():
         text = json.dumps(value, separators=(",", ":"), ensure_ascii=False)

@@ -5,10 +5,10 @@ reports/comparison/ablations/NAME.json and its predictions in reports/comparison
 import sys
 
 from pipeline.alignment.flows import ablation_flow, ablation_params
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
@@ -26,7 +26,8 @@ def main() -> None:
     p = ablation_params(params.align, c.ablations[name], None, c.epochs, name)
     result = ablation_flow(name, "data/comparison/train.json", QA_FILES, {"test": c.test_questions,
                                                                   "random": c.random_questions},
-                           GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p, params.seed)
+                           GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p, params.scoring,
+                           params.seed)
     with atomic_directory(f"{OUT}/{name}") as tmp:
         for set_name, predictions in result.predictions.items():
             (tmp / f"{set_name}.json").write_text(dumps_json(predictions), encoding="utf-8")

@@ -4,25 +4,22 @@ and the training curve reports/align_curve.csv.
 With ``parallel.align_processes`` > 1 the stage relaunches itself under ``torchrun`` (one
 process a core or GPU, data-parallel; docs/scaling.md) and rank 0 writes the outputs."""
 
-import dataclasses
-
 from pipeline.distributed import data_parallel
 
 data_parallel.separate_prefect_home()   # before pipeline.orchestration sets Prefect up
 
 from pipeline.alignment.checkpoint import save_qa_model  # noqa: E402
 from pipeline.alignment.flows import align_flow  # noqa: E402
-from pipeline.config import load_params  # noqa: E402
-from pipeline.distributed.params import parallel_params  # noqa: E402
 from pipeline.io import atomic_write_json, atomic_write_text  # noqa: E402
 from pipeline.orchestration import run_stage  # noqa: E402
+from pipeline.params import load_params  # noqa: E402
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 
 
 def main() -> None:
     params = load_params()
-    processes = parallel_params(params).align_processes
+    processes = params.parallel.align_processes
     if processes > 1 and not data_parallel.under_torchrun():
         data_parallel.launch(__file__, processes)
         return
@@ -30,7 +27,7 @@ def main() -> None:
     world = data_parallel.current_world()
     if data_parallel.under_torchrun():
         world, device = data_parallel.init_from_environment(p.device)
-        p = dataclasses.replace(p, device=device)
+        p = p.model_copy(update={"device": device})
     try:
         result = align_flow("data/qa/train.json", GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p,
                             params.seed)
@@ -42,7 +39,8 @@ def main() -> None:
     save_qa_model("models/qa", result.model, p, params.text_encoder, result.dictionary, result.semantic,
                   graph_encoder_dir="models/graph_encoder", seed=params.seed)
     rows = ["epoch,loss,ce,penalty,choice_accuracy,seconds"]
-    rows += [f"{s.epoch},{s.loss:.6f},{s.ce:.6f},{s.penalty:.6f},{s.accuracy:.4f},{s.seconds:.1f}" for s in result.curve]
+    rows += [f"{s.epoch},{s.loss:.6f},{s.ce:.6f},{s.penalty:.6f},{s.accuracy:.4f},{s.seconds:.1f}"
+             for s in result.curve]
     atomic_write_text("reports/align_curve.csv", "\n".join(rows) + "\n")
     last = result.curve[-1]
     atomic_write_json("reports/align.json", {

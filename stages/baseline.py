@@ -7,10 +7,10 @@ import sys
 
 from pipeline.baselines.flows import baseline_flow
 from pipeline.baselines.model import METHODS
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
@@ -18,13 +18,13 @@ OUT = "reports/comparison/baselines"
 
 
 def main() -> None:
+    params = load_params()
     if len(sys.argv) != 2 or sys.argv[1] not in METHODS:
         raise ConfigError(f"usage: python stages/baseline.py METHOD (one of {', '.join(METHODS)})")
     method = sys.argv[1]
-    params = load_params()
     c = params.comparison
     result = baseline_flow(method, "data/comparison/train.json", QA_FILES, GRAPH_DIRS, params.ingest.documents_dir,
-                           params.align, c, params.seed)
+                           params.align, c, params.scoring, params.seed)
     with atomic_directory(f"{OUT}/{method}") as tmp:
         for name, predictions in result.predictions.items():
             (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")

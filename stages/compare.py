@@ -7,10 +7,10 @@ from pathlib import Path
 
 from pipeline.alignment.inference import summarise
 from pipeline.baselines.model import METHODS
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 from pipeline.qa.sampling import comparison_sample
 from pipeline.reporting.comparison import build_comparison, render_markdown
 from pipeline.reporting.plots import latency_vs_context, score_bars

@@ -5,10 +5,10 @@ data/comparison/train.json."""
 import json
 from pathlib import Path
 
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_write_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 from pipeline.qa.sampling import training_sample
 
 

@@ -7,11 +7,10 @@ import csv
 import io
 from pathlib import Path
 
-from pipeline.config import load_params
 from pipeline.io import atomic_directory, atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 from pipeline.vision.detector_flow import detector_flow, write_detection_examples
-from pipeline.vision.params import detector_params, scenes_params
 
 DATASET = Path("data/scenes/yolo")
 RUN_DIR = ".cache/ultralytics/runs/detector"   # ultralytics' scratch run (checkpoints, csv)
@@ -24,8 +23,8 @@ def main() -> None:
     params = load_params()
     # the model replaces models/detector only once its examples are drawn
     with atomic_directory("models/detector") as model, atomic_directory("reports/detector") as examples:
-        result = detector_flow(str(DATASET / "data.yaml"), detector_params(params), params.seed, RUN_DIR, str(model))
-        write_detection_examples(model, DATASET, scenes_params(params).enhanced_examples, examples)
+        result = detector_flow(str(DATASET / "data.yaml"), params.detector, params.seed, RUN_DIR, str(model))
+        write_detection_examples(model, DATASET, params.scenes.enhanced_examples, examples)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CURVE_COLUMNS.values())

@@ -3,10 +3,9 @@ the random graphs (data/qa/random.json) -> reports/qa_metrics.json and, for audi
 reports/predictions/{test,random}.json."""
 
 from pipeline.alignment.flows import evaluate_flow
-from pipeline.config import load_params
-from pipeline.distributed.params import parallel_params
 from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
@@ -14,7 +13,8 @@ QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
 
 def main() -> None:
     params = load_params()
-    result = evaluate_flow("models/qa", QA_FILES, GRAPH_DIRS, params.align.device, parallel_params(params))
+    result = evaluate_flow("models/qa", QA_FILES, GRAPH_DIRS, params.align.device, params.parallel,
+                           params.scoring)
     with atomic_directory("reports/predictions") as tmp:
         for name, predictions in result.predictions.items():
             (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")

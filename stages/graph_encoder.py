@@ -4,13 +4,13 @@ data/embeddings/structural/<graph_id>.safetensors, link-prediction metrics and l
 import json
 from pathlib import Path
 
-from pipeline.config import load_params
 from pipeline.encoders.checkpoint import save_graph_encoder
 from pipeline.encoders.flows import graph_encoder_flow
 from pipeline.encoders.store import save_vectors
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.io import atomic_directory, atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 SEMANTIC = "data/embeddings/semantic"

@@ -6,13 +6,10 @@ reports/grasp/ (every episode's record and frame strips of a few)."""
 
 from pathlib import Path
 
-from pipeline.config import load_params
-from pipeline.distributed.params import parallel_params
 from pipeline.grasping.grasp_flow import grasp_flow
-from pipeline.grasping.params import grasp_params
 from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
-from pipeline.vision.params import scenes_params
+from pipeline.params import load_params
 
 PREDICTIONS = Path("reports/predictions/test.json")
 
@@ -20,8 +17,8 @@ PREDICTIONS = Path("reports/predictions/test.json")
 def main() -> None:
     params = load_params()
     with atomic_directory("reports/grasp") as out:
-        result = grasp_flow("data/objects", "data/scenes", str(PREDICTIONS), "models/detector", scenes_params(params),
-                            grasp_params(params), params.seed, str(out), parallel_params(params))
+        result = grasp_flow("data/objects", "data/scenes", str(PREDICTIONS), "models/detector", params.scenes,
+                            params.grasp, params.seed, str(out), params.parallel)
         atomic_write_json(Path(out) / "episodes.json", result.episodes)
     atomic_write_json("reports/grasp_metrics.json", result.metrics)
 

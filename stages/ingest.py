@@ -3,12 +3,12 @@
 Fails with every document error (file:line: what) and writes nothing if any document is bad.
 """
 
-from pipeline.config import load_params
 from pipeline.graphs.flows import document_paths, ingest_flow, raise_for_errors
 from pipeline.graphs.store import write_graphs
 from pipeline.graphs.tables import corpus_summary, product_summary, write_triples_parquet
 from pipeline.io import atomic_write_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 
 def main() -> None:

@@ -4,10 +4,12 @@ collision mesh a graspable part or tool, and catalogue.json with the class ids).
 from pipeline.graphs.store import read_graphs
 from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 from pipeline.vision.objects import build_objects
 
 
 def main() -> None:
+    load_params()   # no knob of its own: checked so that a typo anywhere fails here, before any work
     with atomic_directory("data/objects") as tmp:
         classes = build_objects(read_graphs("data/graphs"), tmp)
     families: dict[str, int] = {}

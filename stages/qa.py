@@ -1,8 +1,8 @@
 """DVC stage `qa`: graphs + splits -> data/qa/{train,test,random}.json and per-category counts."""
 
-from pipeline.config import load_params
 from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 from pipeline.qa.flows import qa_flow
 from pipeline.qa.synthesis import category_counts
 

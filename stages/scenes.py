@@ -4,20 +4,18 @@ YOLO segmentation dataset), reports/scenes.json and example images in reports/sc
 
 from pathlib import Path
 
-from pipeline.config import load_params
-from pipeline.distributed.params import parallel_params
 from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 from pipeline.vision.catalogue import read_catalogue
 from pipeline.vision.scene_flow import scenes_flow, write_examples
-from pipeline.vision.params import scenes_params
 
 
 def main() -> None:
     params = load_params()
-    p = scenes_params(params)
+    p = params.scenes
     with atomic_directory("data/scenes") as tmp, atomic_directory("reports/scenes") as examples:
-        result = scenes_flow("data/objects", p, params.seed, str(tmp), parallel_params(params))
+        result = scenes_flow("data/objects", p, params.seed, str(tmp), params.parallel)
         write_examples(tmp, result.plans, read_catalogue("data/objects"), p.enhanced_examples, Path(examples))
     atomic_write_json("reports/scenes.json", result.summary)
 

@@ -1,10 +1,10 @@
 """DVC stage `split`: data/graphs/ -> data/subgraphs/, data/random_graphs/, data/splits.json."""
 
-from pipeline.config import load_params
 from pipeline.graphs.flows import split_flow
 from pipeline.graphs.store import write_graphs
 from pipeline.io import atomic_write_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 
 def main() -> None:

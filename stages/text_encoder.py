@@ -1,11 +1,11 @@
 """DVC stage `text_encoder`: every entity/relation name -> data/embeddings/semantic/vectors.safetensors,
 plus the token dictionary data/embeddings/semantic/dictionary.json."""
 
-from pipeline.config import load_params
 from pipeline.encoders.flows import text_encoder_flow
 from pipeline.encoders.store import save_vectors
 from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
+from pipeline.params import load_params
 
 GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
 

@@ -25,7 +25,7 @@ def test_validate_bad_document_exits_nonzero_with_location(tmp_path, tiny_doc_te
     good.write_text((REPO / "data" / "documents" / "CV01S.md").read_text(encoding="utf-8"), encoding="utf-8")
     assert main(["validate", str(tmp_path)]) == 1
     captured = capsys.readouterr()
-    line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if "| 2.1 |" in l)
+    line = next(i for i, text in enumerate(bad.read_text().splitlines(), 1) if "| 2.1 |" in text)
     assert f"{bad}:{line}: operation 2.1: unknown action 'smash'" in captured.err
     assert "1 of 2 documents have errors" in captured.err
     assert "Traceback" not in captured.err

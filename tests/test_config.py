@@ -1,10 +1,10 @@
-"""params.yaml loading: typed, with clear errors."""
+"""params.yaml loading: typed, with clear errors (the details: tests/params/)."""
 
 import pytest
 import yaml
 
-from pipeline.config import apply_overrides, load_params
 from pipeline.errors import ConfigError
+from pipeline.params import apply_overrides, load_params
 from tests.conftest import REPO
 
 
@@ -15,9 +15,9 @@ def test_repo_params_load():
 
 
 @pytest.mark.parametrize("mutate,message", [
-    (lambda d: d["qa"].pop("train_pairs"), "missing key(s) train_pairs"),
-    (lambda d: d["qa"].update(bogus=1), "unknown key(s) bogus"),
-    (lambda d: d["split"].update(subgraphs="many"), "split.subgraphs' must be int"),
+    (lambda d: d["qa"].pop("train_pairs"), "qa.train_pairs: missing"),
+    (lambda d: d["qa"].update(bogus=1), "qa.bogus: unknown key (allowed: train_pairs, "),
+    (lambda d: d["split"].update(subgraphs="many"), "split.subgraphs: must be an integer, got 'many'"),
 ])
 def test_bad_params_name_the_key(tmp_path, mutate, message):
     data = yaml.safe_load((REPO / "params.yaml").read_text())
@@ -45,5 +45,5 @@ def test_out_of_range_params_are_config_errors(tmp_path, section, key, value):
     data[section][key] = value
     path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=f"{section}.{key}' must be"):
+    with pytest.raises(ConfigError, match=rf"{section}\.{key}(\[0\])?: must be"):
         load_params(path)

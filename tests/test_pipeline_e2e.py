@@ -28,7 +28,7 @@ import yaml
 
 from tests.conftest import REPO
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.e2e
 DATA_STAGES = ("ingest", "split", "qa")
 
 

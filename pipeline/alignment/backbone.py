@@ -20,10 +20,9 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
+from pipeline.alignment.choices import BACKBONE_KINDS as KINDS
 from pipeline.encoders.text import resolve_model_path
 from pipeline.errors import ConfigError
-
-KINDS = ("encoder", "causal")
 
 
 @dataclass
@@ -89,8 +88,8 @@ def load_backbone(model_path: str, kind: str, device: str = "cpu", load_in_4bit:
         if kind != "causal" or not device.startswith("cuda"):
             raise ConfigError("load_in_4bit needs a causal backbone on a CUDA device")
         try:
-            from transformers import BitsAndBytesConfig
             import bitsandbytes  # noqa: F401
+            from transformers import BitsAndBytesConfig
         except ImportError:
             raise ConfigError("load_in_4bit needs the bitsandbytes package (pip install bitsandbytes)") from None
         kwargs.update(quantization_config=BitsAndBytesConfig(load_in_4bit=True, bnb_4bit_compute_dtype=torch.bfloat16),

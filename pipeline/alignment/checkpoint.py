@@ -12,7 +12,6 @@ names (local path or package) with their fingerprints:
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -26,7 +25,6 @@ from pipeline.alignment.backbone import Backbone, load_backbone
 from pipeline.alignment.data import QAInputs, StructuralSource
 from pipeline.alignment.inference import NameEmbedder, QAEngine
 from pipeline.alignment.model import GraphQAModel, ModelConfig
-from pipeline.config import AlignParams, BackboneParams, GCNParams, TextEncoderParams
 from pipeline.encoders.checkpoint import load_graph_encoder
 from pipeline.encoders.link_prediction import embed_graph
 from pipeline.encoders.store import load_vectors, save_vectors
@@ -34,6 +32,8 @@ from pipeline.encoders.tokens import VectorLookup
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_directory, dumps_json
+from pipeline.params.align import AlignParams, BackboneParams
+from pipeline.params.encoders import TextEncoderParams
 
 DEFAULT_DIR = Path("models/qa")
 
@@ -105,24 +105,39 @@ def save_qa_model(directory: str | Path, model: GraphQAModel, params: AlignParam
         save_vectors(tmp / "semantic.safetensors", dictionary.names, semantic)
         if model.config.mode == "paper":
             shutil.copytree(graph_encoder_dir, tmp / "graph_encoder")
-        config = {"model": model.config.to_dict(), "align": dataclasses.asdict(params),
-                  "text_encoder": dataclasses.asdict(text_encoder), **info}
+        config = {"model": model.config.to_dict(), "align": params.model_dump(),
+                  "text_encoder": text_encoder.model_dump(), **info}
         (tmp / "config.json").write_text(dumps_json(config), encoding="utf-8")
 
 
-def _params(cls, data: dict):
-    fields = {f.name: f.type for f in dataclasses.fields(cls)}
-    nested = {"backbone": BackboneParams, "gcn": GCNParams}
-    return cls(**{k: _params(nested[k], v) if k in nested else v for k, v in data.items() if k in fields})
+MATCHING = ("mode", "decoder", "projector_activation", "max_answer_entities", "ablation")   # model <-> align
+
+
+def read_config(directory: str | Path) -> tuple[dict, AlignParams, TextEncoderParams]:
+    """A model directory's config.json: (its model config, its align and text_encoder
+    params validated as params.yaml's, errors naming the file). A ``cuda`` device need not
+    exist here (the model may be loaded onto another device)."""
+    path = Path(directory) / "config.json"
+    config = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(config, dict):
+        raise ConfigError(f"{path}: must be a mapping")
+    p = AlignParams.checked(config.get("align"), str(path), "align", check_devices=False)
+    text = TextEncoderParams.checked(config.get("text_encoder"), str(path), "text_encoder", check_devices=False)
+    model = config.get("model")
+    if not isinstance(model, dict):
+        raise ConfigError(f"{path}: model: must be a mapping")
+    wrong = [k for k in MATCHING if model.get(k) != getattr(p, k)]
+    if wrong:
+        raise ConfigError(f"{path}: model.{wrong[0]} ({model.get(wrong[0])!r}) does not match "
+                          f"align.{wrong[0]} ({getattr(p, wrong[0])!r})")
+    return model, p, text
 
 
 def load_qa_model(directory: str | Path = DEFAULT_DIR, device: str | None = None) -> QAEngine:
     """A ready :class:`QAEngine` from a model directory (``device`` overrides the saved one)."""
     directory = Path(directory)
     try:
-        config = json.loads((directory / "config.json").read_text(encoding="utf-8"))
-        p = _params(AlignParams, config["align"])
-        text_params = _params(TextEncoderParams, config["text_encoder"])
+        model_dict, p, text_params = read_config(directory)
         state = load_file(str(directory / "model.safetensors"))
         dictionary = Dictionary.load(directory / "dictionary.json")
         names, semantic, _ = load_vectors(directory / "semantic.safetensors")
@@ -132,7 +147,7 @@ def load_qa_model(directory: str | Path = DEFAULT_DIR, device: str | None = None
     backbone = open_backbone(p.backbone, device)
     structural = (paper_structural_source(directory / "graph_encoder", dictionary, semantic)[0]
                   if p.mode == "paper" else None)
-    model = GraphQAModel(ModelConfig(**config["model"]), backbone)
+    model = GraphQAModel(ModelConfig(**model_dict), backbone)
     missing, unexpected = model.load_state_dict(state, strict=False)
     missing = [k for k in missing if not k.startswith("backbone.")]
     if missing or unexpected:

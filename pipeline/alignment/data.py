@@ -149,8 +149,8 @@ class QAInputs:
                       token_counts=[len(e.tokens) for e in examples], semantic=torch.cat(semantic),
                       token_rows=torch.zeros(0, dtype=torch.long), entity_mask=entity_mask)
         if self.ablation == "no_entity":
-            batch.in_context = torch.tensor([self.in_context(graphs[e.graph_id], n) for e in examples for n in e.tokens],
-                                            dtype=torch.bool)
+            batch.in_context = torch.tensor(
+                [self.in_context(graphs[e.graph_id], n) for e in examples for n in e.tokens], dtype=torch.bool)
         if self.structural is None:
             self._anchored_graphs(batch, examples, graphs)
         else:

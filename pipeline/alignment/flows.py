@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -12,19 +11,20 @@ import torch
 
 from pipeline.alignment.checkpoint import build_qa_model, load_qa_model
 from pipeline.alignment.data import Example, QAInputs
-from pipeline.alignment.inference import QAEngine, score_records
+from pipeline.alignment.inference import Answerer, QAEngine, score_records
 from pipeline.alignment.model import GraphQAModel
 from pipeline.alignment.training import EpochStats, TrainSettings, train
-from pipeline.config import AlignParams, checked_section
-from pipeline.distributed.params import ParallelParams
 from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.encoders.store import load_vectors
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.errors import ConfigError
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.store import read_graphs
+from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.params.align import AlignParams, with_overrides
+from pipeline.params.parallel import ParallelParams
+from pipeline.params.scoring import ScoringParams
 from pipeline.qa.sampling import comparison_sample
-from pipeline.orchestration import get_run_logger, quote, results, run_inline, stage_flow, stage_task
 
 
 def graphs_by_id(graph_dirs: list[str]) -> dict[str, KnowledgeGraph]:
@@ -53,19 +53,12 @@ class AlignResult:
     inputs: QAInputs               # how the model sees a question (for scoring it right away)
 
 
-@stage_task(task_run_name="ground-questions")
-def ground_task(inputs: QAInputs, records: list[dict], graphs: dict[str, KnowledgeGraph]) -> list[Example]:
+def ground(inputs: QAInputs, records: list[dict], graphs: dict[str, KnowledgeGraph]) -> list[Example]:
+    """Each QA record as a model :class:`Example` (its graph tokens chosen, answer located)."""
     missing = sorted({r["graph_id"] for r in records} - set(graphs))
     if missing:
         raise ConfigError(f"QA records name unknown graphs, e.g. {missing[:3]}; rerun the split and qa stages")
     return [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"]) for r in records]
-
-
-@stage_task(task_run_name="train")
-def train_task(model: GraphQAModel, examples: list[Example], inputs: QAInputs, graphs: dict[str, KnowledgeGraph],
-               settings: TrainSettings) -> list[EpochStats]:
-    logger = get_run_logger()
-    return train(model, examples, inputs, graphs, settings, log=logger.info)
 
 
 @stage_flow("align")
@@ -77,7 +70,7 @@ def align_flow(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_
 
 def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
                  params: AlignParams, seed: int) -> AlignResult:
-    """Build and train a QA model (inside a flow: grounding and training run as its tasks)."""
+    """Build and train a QA model (inside a stage's flow: its logger reports the epochs)."""
     logger = get_run_logger()
     start = time.perf_counter()
     dictionary = Dictionary.load(f"{semantic_dir}/dictionary.json")
@@ -88,14 +81,13 @@ def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, grap
     records = read_records(train_path)[:params.train_pairs]
     torch.manual_seed(seed)
     model, inputs = build_qa_model(params, dictionary, semantic, graph_encoder_dir)
-    (grounded,) = results([ground_task.submit(quote(inputs), quote(records), quote(graphs))])
+    grounded = ground(inputs, records, graphs)
     examples = [e for e in grounded if e.targets is not None]
     trainable = sum(p.numel() for n, p in model.named_parameters() if not n.startswith("backbone."))
     logger.info("%s mode, %s decoder: %d pairs, %d with every answer entity in the context, %d trainable "
                 "parameters", params.mode, params.decoder, len(grounded), len(examples), trainable)
-    settings = TrainSettings(params.epochs, params.batch_size, params.lr, params.weight_decay, params.warmup_fraction,
-                             params.grad_clip, params.penalty_lambda, params.penalty_k, params.penalty_max_ratio, seed)
-    (curve,) = results([train_task.submit(quote(model), quote(examples), quote(inputs), quote(graphs), settings)])
+    settings = TrainSettings.from_params(params, seed=seed)
+    curve = train(model, examples, inputs, graphs, settings, log=logger.info)
     return AlignResult(model.cpu(), dictionary, semantic, curve, len(examples), len(grounded) - len(examples),
                        sum(e.context_length for e in grounded) / max(1, len(grounded)), trainable,
                        time.perf_counter() - start, inputs)
@@ -109,21 +101,17 @@ class EvaluationResult:
 
 @stage_task(task_run_name="score-{name}")
 def score_task(name: str, model_dir: str, records: list[dict], graphs: dict[str, KnowledgeGraph],
-               device: str) -> tuple[list[dict], dict]:
-    return score_engine(name, load_qa_model(model_dir, device), records, graphs)
+               device: str, scoring: ScoringParams) -> tuple[list[dict], dict]:
+    """Load the model in ``model_dir`` and score ``records`` (a Dask worker's task)."""
+    return score_engine(name, load_qa_model(model_dir, device), records, graphs, scoring)
 
 
-@stage_task(task_run_name="score-{name}")
-def score_engine_task(name: str, engine, records: list[dict], graphs: dict[str, KnowledgeGraph]
-                      ) -> tuple[list[dict], dict]:
-    """Score a ready engine (a :class:`QAEngine` or a text baseline's)."""
-    return score_engine(name, engine, records, graphs)
-
-
-def score_engine(name: str, engine, records: list[dict], graphs: dict[str, KnowledgeGraph]
-                 ) -> tuple[list[dict], dict]:
+def score_engine(name: str, engine: Answerer, records: list[dict], graphs: dict[str, KnowledgeGraph],
+                 scoring: ScoringParams) -> tuple[list[dict], dict]:
+    """Score a ready engine (a :class:`QAEngine` or a text baseline's) on ``records``."""
     logger = get_run_logger()
-    predictions, metrics = score_records(engine, records, graphs, log=lambda m: logger.info("%s: %s", name, m))
+    predictions, metrics = score_records(engine, records, graphs, log=lambda m: logger.info("%s: %s", name, m),
+                                         batch_size=scoring.batch_size, timed_questions=scoring.timed_questions)
     logger.info("%s: accuracy %s, nLCS %s, wJaccard %s, %.1f context tokens, %.4f s a question", name,
                 metrics["accuracy"], metrics["nlcs"], metrics["wjaccard"], metrics["context_tokens"],
                 metrics["seconds_per_question"])
@@ -132,8 +120,9 @@ def score_engine(name: str, engine, records: list[dict], graphs: dict[str, Knowl
 
 @stage_flow("evaluate")
 def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str], device: str,
-                  parallel: ParallelParams) -> EvaluationResult:
-    """Score each QA file (held-out products, random graphs) one question at a time.
+                  parallel: ParallelParams, scoring: ScoringParams) -> EvaluationResult:
+    """Score each QA file (held-out products, random graphs): batched, with a batch-1
+    latency sample (``scoring``; :func:`pipeline.alignment.inference.score_records`).
 
     ``parallel.task_runner``: local scores the sets one after the other in this thread;
     dask scores each set as a task on the Dask cluster (each worker loads the model).
@@ -145,15 +134,15 @@ def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str
         # in this thread: each set uses every core, and the timings must not share the CPU
         # with a worker pool (measured: 0.10 s a question in a worker thread, 0.06 s in the
         # main thread, same model)
-        scored = [run_inline(score_task, name, model_dir, quote(read_records(qa_files[name])), quote(graphs), device)
-                  for name in names]
+        engine = load_qa_model(model_dir, device)
+        scored = [score_engine(name, engine, read_records(qa_files[name]), graphs, scoring) for name in names]
     else:
         logger = get_run_logger()
         logger.info("scoring %d sets on %s", len(names), describe(parallel, local_workers=1))
         with task_runner(parallel, local_workers=1) as runner:
             futures = [runner.submit(score_task, {"name": name, "model_dir": model_dir,
                                                   "records": quote(read_records(qa_files[name])),
-                                                  "graphs": quote(graphs), "device": device})
+                                                  "graphs": quote(graphs), "device": device, "scoring": scoring})
                        for name in names]
             scored = results(futures)
     for name, (predictions, metrics) in zip(names, scored):
@@ -169,18 +158,18 @@ class AblationResult:
     metrics: dict[str, dict]
 
 
-def ablation_params(align: AlignParams, overrides: dict, train_pairs: int, epochs: int,
+def ablation_params(align: AlignParams, overrides: dict, train_pairs: int | None, epochs: int,
                     name: str = "variant") -> AlignParams:
     """``align`` with a variant's overrides (top-level align keys), on the comparison's
-    training budget, checked like params.yaml itself."""
-    data = {**dataclasses.asdict(align), **overrides, "train_pairs": train_pairs, "epochs": epochs}
-    return checked_section(AlignParams, data, f"comparison.ablations.{name}.align")
+    training budget, validated like ``align`` itself (errors name ``comparison.ablations.NAME.KEY``)."""
+    return with_overrides(align, {**overrides, "train_pairs": train_pairs, "epochs": epochs},
+                          prefix=f"comparison.ablations.{name}")
 
 
 @stage_flow("ablate")
 def ablation_flow(name: str, train_path: str, qa_files: dict[str, str], sample_sizes: dict[str, int | None],
                   graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str, params: AlignParams,
-                  seed: int) -> AblationResult:
+                  scoring: ScoringParams, seed: int) -> AblationResult:
     """Train one variant of our model (``params``: see :func:`ablation_params`) and score it
     on the comparison sample of each QA file (:func:`pipeline.qa.sampling.comparison_sample`)."""
     fit = fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed)
@@ -191,6 +180,6 @@ def ablation_flow(name: str, train_path: str, qa_files: dict[str, str], sample_s
     for set_name, path in qa_files.items():
         records = read_records(path)
         chosen = [records[i] for i in comparison_sample(records, sample_sizes[set_name], seed, set_name)]
-        out.predictions[set_name], out.metrics[set_name] = run_inline(
-            score_engine_task, f"{name}-{set_name}", quote(engine), quote(chosen), quote(graphs))
+        out.predictions[set_name], out.metrics[set_name] = score_engine(f"{name}-{set_name}", engine, chosen, graphs,
+                                                                        scoring)
     return out

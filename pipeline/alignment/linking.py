@@ -53,8 +53,10 @@ def _patterns(products: tuple[str, ...]) -> list[tuple[re.Pattern, str]]:
     the = r"(?:the\s+)?"
     return [
         (re.compile(rf"\boperation\s+(?P<step>\d+)\.(?P<op>\d+)\s+of\s+{the}(?P<product>{p})\b", re.I), "op"),
-        (re.compile(rf"\boperation\s+(?P<op>\d+)\s+(?:of|in)\s+step\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b", re.I), "op"),
-        (re.compile(rf"\b(?P<opw>{_ORD})\s+operation\s+(?:of|in)\s+step\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b", re.I), "op"),
+        (re.compile(rf"\boperation\s+(?P<op>\d+)\s+(?:of|in)\s+step\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b",
+                    re.I), "op"),
+        (re.compile(rf"\b(?P<opw>{_ORD})\s+operation\s+(?:of|in)\s+step\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b",
+                    re.I), "op"),
         (re.compile(rf"\bstep\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b", re.I), "step"),
         (re.compile(rf"\b(?P<stepw>{_ORD})\s+step\s+of\s+{the}(?P<product>{p})\b", re.I), "step"),
         (re.compile(rf"\b(?P<product>{p})(?:'s)?\s+step\s+(?P<step>\d+)\b", re.I), "step"),
@@ -80,11 +82,13 @@ class EntityLinker:
                 self.names[schema.id_to_name(e).lower()] = e
         # a name matches written with spaces or underscores (its id), longest name first
         self._name_re = re.compile(
-            r"(?<![\w-])(" + "|".join(re.escape(n).replace(r"\ ", "[ _]") for n in sorted(self.names, key=len, reverse=True))
+            r"(?<![\w-])("
+            + "|".join(re.escape(n).replace(r"\ ", "[ _]") for n in sorted(self.names, key=len, reverse=True))
             + r")(?![\w-])", re.I) if self.names else None
         # ids of steps and operations; products are matched last (they prefix other ids).
         # Actions, types and details are answers, never anchors.
-        ids = sorted((e for e in graph.entities if graph.entity_types[e] in ("step", "operation")), key=len, reverse=True)
+        ids = sorted((e for e in graph.entities if graph.entity_types[e] in ("step", "operation")),
+                     key=len, reverse=True)
         self._id_re = re.compile(r"(?<![\w-])(" + "|".join(re.escape(i) for i in ids) + r")(?![\w-])") if ids else None
 
     def link(self, question: str) -> list[Link]:

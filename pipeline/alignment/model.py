@@ -34,13 +34,14 @@ Ablations (``ModelConfig.ablation``, the paper's Table 3):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import torch
 from torch import Tensor, nn
 from torch.nn.utils.rnn import pad_sequence
 
 from pipeline.alignment.backbone import Backbone
+from pipeline.alignment.choices import ABLATIONS, DECODERS, MODES  # noqa: F401  (re-exported)
 from pipeline.alignment.context import PromptLayout
 from pipeline.alignment.pointer import PointerDecoder
 from pipeline.alignment.projectors import GraphTokenProjector
@@ -49,32 +50,25 @@ from pipeline.encoders.link_prediction import NUM_RELATIONS
 from pipeline.errors import ConfigError
 from pipeline.graphs.schema import ENTITY_TYPES
 
-MODES = ("anchored", "paper")
 ANCHOR_FEATURES = 2 * NUM_RELATIONS + 1     # see pipeline.alignment.data.anchor_features
 ORDER_FREQUENCIES = 8                        # sinusoid frequencies of a process position
 STRUCTURE_FEATURES = len(ENTITY_TYPES) + 1 + 2 * ORDER_FREQUENCIES   # see data.structure_features
-DECODERS = ("pointer", "generate")
-ABLATIONS = ("none", "no_gcn", "no_relation", "no_entity")
 
 
 @dataclass
 class ModelConfig:
-    mode: str                         # anchored | paper
-    decoder: str                      # pointer | generate
+    """The model's shape, built from validated ``align`` params
+    (:func:`pipeline.alignment.checkpoint.model_config`) or read back from a checkpoint
+    beside them; its choices are not checked again here."""
+
+    mode: str                         # one of MODES
+    decoder: str                      # one of DECODERS
     semantic_dim: int                 # text-encoder vector size
     structural_dim: int               # paper: the graph encoder's embed_dim; anchored: gcn embed_dim
-    projector_activation: str         # softmax | none
-    gcn: dict = field(default_factory=dict)   # CompGCNEncoder kwargs (anchored)
-    max_answer_entities: int = 32
-    ablation: str = "none"            # one of ABLATIONS
-
-    def __post_init__(self) -> None:
-        if self.ablation not in ABLATIONS:
-            raise ConfigError(f"align.ablation must be one of {ABLATIONS}, got {self.ablation!r}")
-        if self.mode not in MODES:
-            raise ConfigError(f"align.mode must be one of {MODES}, got {self.mode!r}")
-        if self.decoder not in DECODERS:
-            raise ConfigError(f"align.decoder must be one of {DECODERS}, got {self.decoder!r}")
+    projector_activation: str         # one of ACTIVATIONS
+    gcn: dict                         # CompGCNEncoder kwargs (anchored; empty in paper mode)
+    max_answer_entities: int
+    ablation: str                     # one of ABLATIONS
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -124,8 +118,9 @@ class GraphQAModel(nn.Module):
             raise ConfigError("align.decoder 'generate' needs a causal backbone (align.backbone.kind: causal)")
         self.config, self.backbone = config, backbone
         hidden = backbone.hidden_size
+        # the anchored GCN always has the skip path (align has no knob for it)
         self.gcn = (CompGCNEncoder(config.semantic_dim + STRUCTURE_FEATURES + ANCHOR_FEATURES, NUM_RELATIONS,
-                                   **config.gcn)
+                                   skip=True, **config.gcn)
                     if config.mode == "anchored" and config.ablation != "no_gcn" else None)
         self.projector = GraphTokenProjector(config.structural_dim, config.semantic_dim, hidden,
                                              config.projector_activation)

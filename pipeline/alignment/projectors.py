@@ -13,7 +13,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-ACTIVATIONS = ("softmax", "none")
+from pipeline.alignment.choices import ACTIVATIONS
 
 
 class Projector(nn.Module):

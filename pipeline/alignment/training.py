@@ -25,6 +25,7 @@ from pipeline.alignment.loss import alignment_loss
 from pipeline.alignment.model import GraphQAModel
 from pipeline.distributed.data_parallel import all_reduce_sum, current_world
 from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.params.align import AlignParams
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,14 @@ class TrainSettings:
     penalty_k: int
     penalty_max_ratio: float
     seed: int
+
+    @classmethod
+    def from_params(cls, align: AlignParams, *, seed: int, epochs: int | None = None) -> TrainSettings:
+        """The optimiser and loss settings of validated ``align`` params; ``epochs`` replaces
+        ``align.epochs`` (the comparison's smaller budget)."""
+        return cls(align.epochs if epochs is None else epochs, align.batch_size, align.lr, align.weight_decay,
+                   align.warmup_fraction, align.grad_clip, align.penalty_lambda, align.penalty_k,
+                   align.penalty_max_ratio, seed)
 
 
 @dataclass

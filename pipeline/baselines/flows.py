@@ -9,13 +9,14 @@ from pathlib import Path
 import torch
 
 from pipeline.alignment.checkpoint import open_backbone
-from pipeline.alignment.flows import graphs_by_id, ground_task, read_records, score_engine_task, train_task
-from pipeline.alignment.training import EpochStats, TrainSettings
+from pipeline.alignment.flows import graphs_by_id, ground, read_records, score_engine
+from pipeline.alignment.training import EpochStats, TrainSettings, train
 from pipeline.baselines.data import TextInputs, TextQAEngine
 from pipeline.baselines.model import TextModelConfig, TextQAModel
-from pipeline.config import AlignParams, ComparisonParams
 from pipeline.errors import ConfigError
-from pipeline.orchestration import get_run_logger, quote, results, run_inline, stage_flow
+from pipeline.orchestration import get_run_logger, stage_flow
+from pipeline.params.align import AlignParams, ComparisonParams
+from pipeline.params.scoring import ScoringParams
 from pipeline.qa.sampling import comparison_sample
 
 
@@ -47,32 +48,29 @@ def context_window(model: TextQAModel) -> int:
 
 @stage_flow("baseline")
 def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_dirs: list[str], documents_dir: str,
-                  align: AlignParams, comparison: ComparisonParams, seed: int) -> BaselineResult:
+                  align: AlignParams, comparison: ComparisonParams, scoring: ScoringParams, seed: int
+                  ) -> BaselineResult:
     """Train one baseline (align's backbone, decoder and optimiser; the comparison's budget)
     and score it on each QA file's comparison sample."""
     logger = get_run_logger()
     start = time.perf_counter()
     graphs = graphs_by_id(graph_dirs)
     torch.manual_seed(seed)
-    config = TextModelConfig(method, align.decoder, align.max_answer_entities, comparison.lora.r,
-                             comparison.lora.alpha, tuple(comparison.lora.target_modules))
+    config = TextModelConfig.from_params(method, align, comparison)
     model = TextQAModel(config, open_backbone(align.backbone, align.device)).to(align.device)
     window = context_window(model)
     inputs = TextInputs(model.backbone.tokenizer, model.layout, config.source, comparison.retrieval_tokens, window,
                         align.fuzzy_cutoff, read_documents(documents_dir) if config.source == "document" else None)
     records = read_records(train_path)          # the comparison's training pairs (stage comparison_train)
-    (grounded,) = results([ground_task.submit(quote(inputs), quote(records), quote(graphs))])
+    grounded = ground(inputs, records, graphs)
     examples = [e for e in grounded if e.targets is not None]
     trainable = model.trainable_count()
     logger.info("%s (%s decoder): %d pairs, %d with every answer entity in the prompt, %d trainable parameters",
                 method, config.decoder, len(grounded), len(examples), trainable)
     curve: list[EpochStats] = []
     if trainable:
-        settings = TrainSettings(comparison.epochs, align.batch_size, align.lr, align.weight_decay,
-                                 align.warmup_fraction, align.grad_clip, align.penalty_lambda, align.penalty_k,
-                                 align.penalty_max_ratio, seed)
-        (curve,) = results([train_task.submit(quote(model), quote(examples), quote(inputs), quote(graphs),
-                                              settings)])
+        settings = TrainSettings.from_params(align, epochs=comparison.epochs, seed=seed)
+        curve = train(model, examples, inputs, graphs, settings, log=logger.info)
     else:
         logger.info("%s: nothing to train (a frozen backbone that generates): answering in context", method)
     engine = TextQAEngine(model.eval(), inputs, align.max_answer_tokens, align.constrain_generation)
@@ -86,8 +84,7 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
             logger.info("%s: %s not scored: %s", method, name, out.skipped[name])
             continue
         seen = [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"]) for r in chosen]
-        predictions, metrics = run_inline(score_engine_task, f"{method}-{name}", quote(engine), quote(chosen),
-                                          quote(graphs))
+        predictions, metrics = score_engine(f"{method}-{name}", engine, chosen, graphs, scoring)
         metrics["truncation_rate"] = round(sum(e.truncated for e in seen) / max(1, len(seen)), 4)
         metrics["answer_in_context_rate"] = round(sum(e.targets is not None for e in seen) / max(1, len(seen)), 4)
         out.predictions[name], out.metrics[name] = predictions, metrics

@@ -29,6 +29,7 @@ from pipeline.alignment.backbone import Backbone
 from pipeline.alignment.context import PromptLayout
 from pipeline.alignment.pointer import PointerDecoder
 from pipeline.errors import ConfigError
+from pipeline.params.align import AlignParams, ComparisonParams
 
 METHODS = ("text_triple", "text_triple_lora", "document", "document_lora")
 
@@ -37,14 +38,20 @@ METHODS = ("text_triple", "text_triple_lora", "document", "document_lora")
 class TextModelConfig:
     method: str                       # one of METHODS
     decoder: str                      # pointer | generate
-    max_answer_entities: int = 32
-    lora_r: int = 8
-    lora_alpha: int = 16
-    lora_targets: tuple[str, ...] = ("query", "value")
+    max_answer_entities: int
+    lora_r: int
+    lora_alpha: int
+    lora_targets: tuple[str, ...]
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ConfigError(f"baseline method must be one of {METHODS}, got {self.method!r}")
+
+    @classmethod
+    def from_params(cls, method: str, align: AlignParams, comparison: ComparisonParams) -> TextModelConfig:
+        """A baseline on align's decoder and answer length with the comparison's LoRA settings."""
+        lora = comparison.lora
+        return cls(method, align.decoder, align.max_answer_entities, lora.r, lora.alpha, tuple(lora.target_modules))
 
     @property
     def source(self) -> str:

@@ -16,7 +16,8 @@ import os
 from collections.abc import Iterator
 from typing import Any
 
-from pipeline.distributed.params import ParallelParams
+from pipeline.distributed.choices import TASK_RUNNERS  # noqa: F401  (re-exported)
+from pipeline.params.parallel import ParallelParams
 
 
 @contextlib.contextmanager

@@ -32,7 +32,8 @@ def save_graph_encoder(model: LinkPredictor, directory: str | Path, **info: Any)
         (tmp / "config.json").write_text(dumps_json(config), encoding="utf-8")
 
 
-def load_graph_encoder(directory: str | Path, names: list[str], semantic: torch.Tensor | None) -> tuple[LinkPredictor, dict]:
+def load_graph_encoder(directory: str | Path, names: list[str],
+                       semantic: torch.Tensor | None) -> tuple[LinkPredictor, dict]:
     """The saved model, its entity features built over ``names``/``semantic`` (inductive)."""
     directory = Path(directory)
     try:

@@ -5,8 +5,10 @@ One layer updates entity states ``h`` and relation states ``z`` jointly:
 .. math::
 
     \mathbf{h}_v' = \frac{1}{3}\Big(
-        \sum_{(u, r) \in \mathcal{N}_\text{in}(v)} \frac{\mathbf{W}_\text{in}\,\phi(\mathbf{h}_u, \mathbf{z}_r)}{\sqrt{d_u d_v}}
-      + \sum_{(u, r) \in \mathcal{N}_\text{out}(v)} \frac{\mathbf{W}_\text{out}\,\phi(\mathbf{h}_u, \mathbf{z}_{r^{-1}})}{\sqrt{d_u d_v}}
+        \sum_{(u, r) \in \mathcal{N}_\text{in}(v)}
+            \frac{\mathbf{W}_\text{in}\,\phi(\mathbf{h}_u, \mathbf{z}_r)}{\sqrt{d_u d_v}}
+      + \sum_{(u, r) \in \mathcal{N}_\text{out}(v)}
+            \frac{\mathbf{W}_\text{out}\,\phi(\mathbf{h}_u, \mathbf{z}_{r^{-1}})}{\sqrt{d_u d_v}}
       + \mathbf{W}_\text{loop}\,\phi(\mathbf{h}_v, \mathbf{z}_\text{loop}) \Big)
 
     \mathbf{z}_r' = \mathbf{W}_\text{rel}\,\mathbf{z}_r
@@ -34,7 +36,7 @@ from torch import Tensor, nn
 from torch_geometric.nn import MessagePassing
 from torch_geometric.utils import degree
 
-COMPOSITIONS = ("sub", "mult", "corr")
+from pipeline.encoders.choices import COMPOSITIONS, SCORES
 
 
 def circular_correlation(a: Tensor, b: Tensor) -> Tensor:
@@ -90,7 +92,8 @@ class CompGCNConv(MessagePassing):
         # inverse edges (dst -> src, relation r + R), each normalised by its own degrees
         full_index = torch.cat([edge_index, torch.stack([dst, src])], dim=1)
         full_type = torch.cat([edge_type, edge_type + num_rel])
-        inverse = torch.cat([torch.zeros_like(edge_type, dtype=torch.bool), torch.ones_like(edge_type, dtype=torch.bool)])
+        inverse = torch.cat([torch.zeros_like(edge_type, dtype=torch.bool),
+                             torch.ones_like(edge_type, dtype=torch.bool)])
         norm = torch.cat([self._norm(edge_index, num_nodes), self._norm(torch.stack([dst, src]), num_nodes)])
         out = self.propagate(full_index, x=x, rel=rel, edge_type=full_type, inverse=inverse, norm=norm)
         loop = self.w_loop(compose(x, self.loop_rel.expand_as(x), self.composition))
@@ -112,7 +115,8 @@ class CompGCNConv(MessagePassing):
         return self.dropout(msg * norm.unsqueeze(-1))
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.w_in.in_features}, {self.w_in.out_features}, composition={self.composition})"
+        return (f"{type(self).__name__}({self.w_in.in_features}, {self.w_in.out_features}, "
+                f"composition={self.composition})")
 
 
 class CompGCNEncoder(nn.Module):
@@ -124,12 +128,15 @@ class CompGCNEncoder(nn.Module):
     their inverses), which is inductive too: every graph shares the same relations. With
     ``num_layers == 0`` it is a plain projection (the no-GCN DistMult baseline).
 
+    Sizes, composition and dropout always come from params.yaml (``graph_encoder``,
+    ``align.gcn``); ``skip`` is on unless ``graph_encoder.skip`` turns it off.
+
     Shapes: x [N, in_dim], edge_index [2, E], edge_type [E] ->
     entities [N, embed_dim], relations [2R, embed_dim].
     """
 
-    def __init__(self, in_dim: int, num_relations: int, init_dim: int = 128, embed_dim: int = 384,
-                 num_layers: int = 2, composition: str = "corr", dropout: float = 0.1, skip: bool = True):
+    def __init__(self, in_dim: int, num_relations: int, init_dim: int, embed_dim: int, num_layers: int,
+                 composition: str, dropout: float, skip: bool = True):
         super().__init__()
         self.config = dict(in_dim=in_dim, num_relations=num_relations, init_dim=init_dim, embed_dim=embed_dim,
                            num_layers=num_layers, composition=composition, dropout=dropout, skip=skip)
@@ -153,9 +160,6 @@ class CompGCNEncoder(nn.Module):
         if not self.layers:
             return self.entity_out(h0), self.relation_out(z)
         return (h + self.entity_out(h0) if self.entity_out is not None else h), z
-
-
-SCORES = ("distmult", "transe")
 
 
 def score_all(heads: Tensor, rels: Tensor, candidates: Tensor, score: str, margin: float = 9.0) -> Tensor:

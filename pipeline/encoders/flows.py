@@ -8,11 +8,18 @@ from dataclasses import dataclass
 
 import torch
 
-from pipeline.config import GraphEncoderParams, TextEncoderParams
-from pipeline.encoders.compgcn import COMPOSITIONS, SCORES, CompGCNEncoder
-from pipeline.encoders.link_prediction import (NUM_RELATIONS, EntityFeatures, LinkPredictor, TrainConfig,
-                                               embed_graph, evaluate_link_prediction, hold_out_edges,
-                                               to_graph_data, train_link_prediction)
+from pipeline.encoders.compgcn import COMPOSITIONS, CompGCNEncoder
+from pipeline.encoders.link_prediction import (
+    NUM_RELATIONS,
+    EntityFeatures,
+    LinkPredictor,
+    TrainConfig,
+    embed_graph,
+    evaluate_link_prediction,
+    hold_out_edges,
+    to_graph_data,
+    train_link_prediction,
+)
 from pipeline.encoders.store import load_vectors
 from pipeline.encoders.text import EmbeddingCache, TextEncoder
 from pipeline.encoders.vocabulary import Dictionary
@@ -20,6 +27,7 @@ from pipeline.errors import ConfigError
 from pipeline.graphs.graph import KnowledgeGraph, Triple
 from pipeline.graphs.store import read_graphs
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.params.encoders import GraphEncoderParams, TextEncoderParams
 
 
 def read_all_graphs(graph_dirs: list[str]) -> list[KnowledgeGraph]:
@@ -62,8 +70,6 @@ def variant_settings(variant: str, p: GraphEncoderParams) -> tuple[int, str]:
 
 
 def build_model(p: GraphEncoderParams, variant: str, names: list[str], semantic: torch.Tensor) -> LinkPredictor:
-    if p.score not in SCORES:
-        raise ConfigError(f"graph_encoder.score must be one of {SCORES}, got {p.score!r}")
     layers, composition = variant_settings(variant, p)
     features = EntityFeatures(names, semantic, p.inductive, p.init_dim)
     encoder = CompGCNEncoder(features.dim, NUM_RELATIONS, p.init_dim, p.embed_dim, layers, composition, p.dropout,

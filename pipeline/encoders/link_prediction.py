@@ -71,7 +71,8 @@ def to_graph_data(graph: KnowledgeGraph, message_triples: list[Triple] | None = 
     idx = {n: i for i, n in enumerate(names)}
     edge_index = torch.tensor([[idx[h] for h, _, _ in triples], [idx[t] for _, _, t in triples]], dtype=torch.long)
     edge_type = torch.tensor([RELATION_INDEX[r] for _, r, _ in triples], dtype=torch.long)
-    return GraphData(graph.graph_id, names, edge_index.reshape(2, -1), edge_type, targets if targets is not None else triples)
+    return GraphData(graph.graph_id, names, edge_index.reshape(2, -1), edge_type,
+                     targets if targets is not None else triples)
 
 
 def hold_out_edges(graph: KnowledgeGraph, fraction: float, rng: random.Random) -> tuple[list[Triple], list[Triple]]:
@@ -222,7 +223,8 @@ def evaluate_link_prediction(model: LinkPredictor, graphs: list[KnowledgeGraph],
     return {"mrr": float((1 / r).mean()), "hits@1": float((r <= 1).float().mean()),
             "hits@3": float((r <= 3).float().mean()), "hits@10": float((r <= 10).float().mean()),
             "queries": len(ranks),
-            "by_relation": {rel: round(float((1 / torch.tensor(v)).mean()), 4) for rel, v in sorted(relation_ranks.items())}}
+            "by_relation": {rel: round(float((1 / torch.tensor(v)).mean()), 4)
+                            for rel, v in sorted(relation_ranks.items())}}
 
 
 @torch.no_grad()

@@ -25,11 +25,11 @@ from pathlib import Path
 import torch
 from safetensors.torch import load_file, save
 
+from pipeline.encoders.choices import POOLINGS
 from pipeline.errors import ConfigError
 from pipeline.graphs.schema import id_to_name
 from pipeline.io import atomic_write_bytes
 
-POOLINGS = ("mean", "cls")
 PACKAGE_PREFIX = "package:"
 
 
@@ -40,7 +40,8 @@ def resolve_model_path(model_path: str) -> Path:
         try:
             module = importlib.import_module(name)
         except ImportError:
-            raise ConfigError(f"text encoder: package {name!r} is not installed (pip install {name.replace('_', '-')})") from None
+            raise ConfigError(f"text encoder: package {name!r} is not installed "
+                              f"(pip install {name.replace('_', '-')})") from None
         return Path(module.get_model_path())
     path = Path(model_path)
     if not (path / "config.json").is_file():

@@ -31,7 +31,8 @@ class VectorLookup:
         self.index = {n: i for i, n in enumerate(names)}
         self.vectors = vectors
 
-    def rows(self, names: list[str], extra: Mapping[str, torch.Tensor] | None = None, what: str = "vectors") -> torch.Tensor:
+    def rows(self, names: list[str], extra: Mapping[str, torch.Tensor] | None = None,
+             what: str = "vectors") -> torch.Tensor:
         missing = [n for n in names if n not in self.index and not (extra and n in extra)]
         if missing:
             raise GraphError(f"no {what} for {len(missing)} name(s), e.g. {missing[:3]}")

@@ -212,7 +212,8 @@ class _Parser:
         try:
             doc.to_graph()
         except GraphError as e:  # e.g. a detail text equal to a part name
-            raise DocumentErrors([DocumentError(self.path, 0, f"the document does not form a valid graph: {e}")]) from None
+            raise DocumentErrors(
+                [DocumentError(self.path, 0, f"the document does not form a valid graph: {e}")]) from None
         return doc
 
     def _product(self, fields: dict[str, tuple[str, int]]) -> str:

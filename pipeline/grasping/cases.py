@@ -25,9 +25,8 @@ import numpy as np
 
 from pipeline.errors import AssemMateError
 from pipeline.grasping.occlusion import blockers
-from pipeline.grasping.params import CasesParams
+from pipeline.params.grasp import CasesParams
 from pipeline.vision.catalogue import product_family
-
 
 PREDICTION_KEYS = ("input", "prediction", "output", "graph_id", "kind")
 

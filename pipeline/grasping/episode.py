@@ -22,10 +22,10 @@ from pipeline.grasping.cases import PlanningCase
 from pipeline.grasping.execution import Executor
 from pipeline.grasping.grasp_pose import GraspPose, grasp_candidates
 from pipeline.grasping.occlusion import blockers, optimal_next
-from pipeline.grasping.params import GraspParams
-from pipeline.grasping.perception import (Observation, Percept, detector_percepts, ground_truth_percepts)
+from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts
 from pipeline.grasping.planners import Planner, PlanningState
 from pipeline.grasping.task import CAMERA
+from pipeline.params.grasp import GraspParams
 
 MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is about 95 pixels)
 REACH_CHECKS = 8        # best grasp candidates tested for a collision-free arm pose

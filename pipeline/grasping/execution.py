@@ -23,9 +23,9 @@ from pipeline.vision.scene import MM, tray_boxes
 
 PRE_GRASP_M = 0.08     # above the grasp, along the approach
 REFINE_STEPS = 8      # control steps at the grasp pose before closing (millimetre parts need the precision)
-HOLD_MARGIN_M = 0.02
+HOLD_MARGIN_M = 0.02      # a held object's centre of mass is at least this far above the tray walls
 FINGER_RANGE_M = (-0.01, 0.04)   # ManiSkill's Panda gripper action -1..1 maps to these finger positions
-PRESHAPE_MARGIN_M = 0.004        # each finger opens this much wider than the grasp needs   # a held object's centre of mass is at least this far above the tray walls
+PRESHAPE_MARGIN_M = 0.004        # each finger opens this much wider than the grasp needs
 
 
 @dataclass(frozen=True)

@@ -19,15 +19,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.distributed.params import ParallelParams
 from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.errors import AssemMateError
 from pipeline.grasping.cases import PlanningCase, planning_cases, read_predictions, scenes_for_case
 from pipeline.grasping.metrics import per_class, summarise
-from pipeline.grasping.params import GraspParams
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.params.grasp import GraspParams
+from pipeline.params.parallel import ParallelParams
+from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
-from pipeline.vision.params import ScenesParams
 from pipeline.vision.vulkan import ensure_vulkan
 
 _RUNNER = None        # one EpisodeRunner per worker process
@@ -56,13 +56,7 @@ def _runner(classes: list[ObjectClass], objects_dir: str, scenes: ScenesParams, 
         from pipeline.grasping.task import BinPickConfig, make_env
 
         ensure_vulkan()
-        config = BinPickConfig(classes=tuple(classes), objects_dir=objects_dir, tray_mm=tuple(scenes.tray_mm),
-                               image_size=(scenes.image_width, scenes.image_height),
-                               fovy_deg=scenes.camera.fovy_deg, camera_height_m=params.camera_height_m,
-                               robot_base_xyz_m=tuple(params.robot_base_xyz_m), sim_hz=params.sim_hz,
-                               control_hz=params.control_hz, contact_offset_mm=params.contact_offset_mm,
-                               support_normal_deg=scenes.support_normal_deg, colour_jitter=scenes.colour_jitter)
-        env = make_env(config, params.sim_backend)
+        env = make_env(BinPickConfig.from_params(classes, objects_dir, scenes, params), params.sim_backend)
         detector = None
         if detector_dir is not None:
             from pipeline.vision.detector import Detector

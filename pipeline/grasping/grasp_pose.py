@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.grasping.params import GripperParams
+from pipeline.params.grasp import GripperParams
 
 MM = 1e-3
 FINGER_LENGTH = 0.055   # m, a Panda finger from its tip up to the palm

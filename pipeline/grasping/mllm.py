@@ -24,8 +24,8 @@ import cv2
 import numpy as np
 
 from pipeline.errors import AssemMateError
-from pipeline.grasping.params import MllmParams
 from pipeline.grasping.planners import Choice, GeometricPlanner, PlanningState
+from pipeline.params.grasp import MllmParams
 from pipeline.vision.enhance import enhance
 
 PROMPT = """You see a tray of parts and tools from above. Every object is labelled with its name \

@@ -18,7 +18,7 @@ from collections.abc import Hashable, Iterable
 import cv2
 import numpy as np
 
-from pipeline.grasping.params import OcclusionParams
+from pipeline.params.grasp import OcclusionParams
 
 
 def blockers(relation: Iterable[tuple[Hashable, Hashable]], target: Hashable) -> set:

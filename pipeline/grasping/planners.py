@@ -20,8 +20,8 @@ from typing import Protocol
 import numpy as np
 
 from pipeline.grasping.occlusion import free, next_removal, perceived_relation, top_heights
-from pipeline.grasping.params import OcclusionParams
 from pipeline.grasping.perception import Observation, Percept
+from pipeline.params.grasp import OcclusionParams
 
 
 @dataclass

@@ -5,7 +5,7 @@ Made the ManiSkill way: one :class:`BaseEnv` subclass registered with ``register
 its configuration at the top (:class:`BinPickConfig`), the scene built in
 ``_load_scene`` and reset per episode in ``_initialize_episode``::
 
-    env = gym.make("AssemMateBinPick-v1", config=BinPickConfig(...), sim_backend="physx_cpu",
+    env = gym.make("AssemMateBinPick-v1", config=BinPickConfig.from_params(...), sim_backend="physx_cpu",
                    reward_mode="none", control_mode="pd_joint_pos")
     env.reset(seed=0, options={"reconfigure": True, "scene": annotation})   # annotations/scene_NNNN.json
 
@@ -21,6 +21,7 @@ origin with its length along x; the robot stands at ``robot_base_xyz_m`` facing 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,9 @@ from mani_skill.utils import sapien_utils
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.types import SceneConfig, SimConfig
 
+from pipeline.grasping.choices import ROBOTS
+from pipeline.params.grasp import GraspParams
+from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass
 from pipeline.vision.scene import MM, TRAY_THICKNESS, support_pairs, tray_boxes
 from pipeline.vision.shapes import MATERIALS
@@ -46,20 +50,32 @@ PARK_X = 5.0   # m: unused scene objects rest on the floor out here, out of reac
 @dataclass(frozen=True)
 class BinPickConfig:
     """Everything the task needs besides the robot and the scene: the catalogue and its mesh
-    directory, tray, camera, physics and robot base."""
+    directory, tray, camera, physics and robot base. Built from params.yaml's ``scenes`` and
+    ``grasp`` sections (:meth:`from_params`), which hold every value."""
 
     classes: tuple[ObjectClass, ...]
     objects_dir: str
-    tray_mm: tuple[float, float, float] = (360.0, 270.0, 45.0)
-    image_size: tuple[int, int] = (640, 480)          # width, height
-    fovy_deg: float = 50.0
-    camera_height_m: float = 0.37
-    robot_base_xyz_m: tuple[float, float, float] = (-0.55, 0.0, 0.0)
-    sim_hz: int = 100
-    control_hz: int = 20
-    contact_offset_mm: float = 2.0
-    support_normal_deg: float = 50.0
-    colour_jitter: float = 0.08
+    tray_mm: tuple[float, float, float]
+    image_size: tuple[int, int]                       # width, height
+    fovy_deg: float
+    camera_height_m: float
+    robot_base_xyz_m: tuple[float, float, float]
+    sim_hz: int
+    control_hz: int
+    contact_offset_mm: float
+    support_normal_deg: float
+    colour_jitter: float
+
+    @classmethod
+    def from_params(cls, classes: Iterable[ObjectClass], objects_dir: str, scenes: ScenesParams,
+                    grasp: GraspParams) -> BinPickConfig:
+        """The tray, image, camera optics and materials of the scenes stage; the robot, camera
+        height and physics of the grasp stage."""
+        return cls(classes=tuple(classes), objects_dir=objects_dir, tray_mm=tuple(scenes.tray_mm),
+                   image_size=(scenes.image_width, scenes.image_height), fovy_deg=scenes.camera.fovy_deg,
+                   camera_height_m=grasp.camera_height_m, robot_base_xyz_m=tuple(grasp.robot_base_xyz_m),
+                   sim_hz=grasp.sim_hz, control_hz=grasp.control_hz, contact_offset_mm=grasp.contact_offset_mm,
+                   support_normal_deg=scenes.support_normal_deg, colour_jitter=scenes.colour_jitter)
 
 
 @register_env(ENV_ID, max_episode_steps=1_000_000)
@@ -68,7 +84,7 @@ class BinPickEnv(BaseEnv):
     scores episodes itself (``pipeline.grasping.episode``), from :meth:`support` and the
     gripper's hold."""
 
-    SUPPORTED_ROBOTS = ["panda"]
+    SUPPORTED_ROBOTS = list(ROBOTS)
     SUPPORTED_REWARD_MODES = ("none",)
     agent: Panda
 
@@ -211,10 +227,11 @@ class BinPickEnv(BaseEnv):
         return {}
 
 
-def make_env(config: BinPickConfig, sim_backend: str = "physx_cpu", human_render: bool = False):
+def make_env(config: BinPickConfig, sim_backend: str, human_render: bool = False):
     """The task as the grasp loop drives it: no observations or rewards computed per step
     (the loop renders the scene camera itself), joint-position control, and the render
-    device that goes with the physics backend (SAPIEN's CPU renderer with ``physx_cpu``)."""
+    device that goes with the physics backend (``grasp.sim_backend``; SAPIEN's CPU renderer
+    with ``physx_cpu``)."""
     import gymnasium as gym
 
     return gym.make(ENV_ID, config=config, obs_mode="none", reward_mode="none", control_mode="pd_joint_pos",

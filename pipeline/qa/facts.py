@@ -69,8 +69,10 @@ def graph_facts(graph: KnowledgeGraph) -> list[Fact]:
     add("steps_of_product", graph.product, steps)
     ops_in_order = graph.all_operations()
     product_objects = [o for s in steps for o in step_objects(graph, s)]
-    add("product_parts", graph.product, _ordered_unique([o for o in product_objects if graph.entity_types[o] == "part"]))
-    add("product_tools", graph.product, _ordered_unique([o for o in product_objects if graph.entity_types[o] == "tool"]))
+    add("product_parts", graph.product,
+        _ordered_unique([o for o in product_objects if graph.entity_types[o] == "part"]))
+    add("product_tools", graph.product,
+        _ordered_unique([o for o in product_objects if graph.entity_types[o] == "tool"]))
     for step in steps:
         ops = graph.operations(step)
         add("operations_of_step", step, ops)

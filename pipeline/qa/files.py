@@ -25,7 +25,8 @@ def read_questions(path: str | Path) -> list[dict]:
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise QAFileError(f"{path}: not a valid UTF-8 JSON file ({e})") from None
     if not isinstance(data, list):
-        raise QAFileError(f"{path}: expected a JSON list of {{\"input\", \"output\"}} objects, got {type(data).__name__}")
+        raise QAFileError(f"{path}: expected a JSON list of {{\"input\", \"output\"}} objects, "
+                          f"got {type(data).__name__}")
     items = []
     for i, item in enumerate(data):
         if not isinstance(item, dict):

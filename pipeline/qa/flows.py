@@ -8,11 +8,11 @@ import random
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.config import QAParams
 from pipeline.errors import GraphError
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.store import read_graphs
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.params.data import QAParams
 from pipeline.qa.paraphrase import paraphrase_records
 from pipeline.qa.synthesis import QARecord, exhaustive_graph_questions, sample_graph_questions
 from pipeline.qa.templates import split_templates

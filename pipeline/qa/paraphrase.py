@@ -19,7 +19,7 @@ import os
 import urllib.request
 from typing import Any
 
-from pipeline.config import ParaphraseParams
+from pipeline.params.data import ParaphraseParams
 
 PROMPT = ("Rewrite the following question about an assembly process in different words. Keep every "
           "identifier and every quoted or named part, tool, step and operation exactly as written, "

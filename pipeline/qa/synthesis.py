@@ -23,10 +23,10 @@ from collections import Counter
 from typing import Any
 
 from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.metrics import LIST_SEPARATOR
 from pipeline.qa import mentions
 from pipeline.qa.facts import Fact, graph_facts
 from pipeline.qa.templates import TEMPLATES, template_ids, template_text
-from pipeline.metrics import LIST_SEPARATOR
 
 QARecord = dict[str, Any]
 

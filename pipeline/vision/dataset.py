@@ -22,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.vision.params import ScenesParams
+from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass, product_family
 from pipeline.vision.labels import mask_polygon, yolo_line
 from pipeline.vision.scene import ScenePlan, StackedScene, Studio, View

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from pipeline.errors import AssemMateError
+from pipeline.params.vision import DetectorParams
 from pipeline.vision.offline import load_weights, offline_ultralytics
-from pipeline.vision.params import DetectorParams
 
 WEIGHTS_FILE = "weights.safetensors"
 META_FILE = "detector.json"

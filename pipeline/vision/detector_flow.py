@@ -10,9 +10,9 @@ import cv2
 
 from pipeline.errors import ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
+from pipeline.params.vision import DetectorParams
 from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
 from pipeline.vision.enhance import enhance
-from pipeline.vision.params import DetectorParams
 
 
 @dataclass

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.vision.params import ScenesParams
+from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass
 from pipeline.vision.objects import read_pieces
 from pipeline.vision.shapes import MATERIALS

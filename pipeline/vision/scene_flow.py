@@ -15,14 +15,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.distributed.params import ParallelParams
 from pipeline.distributed.task_runners import describe, task_runner
 from pipeline.errors import AssemMateError, ConfigError
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.params.parallel import ParallelParams
+from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
 from pipeline.vision.dataset import SPLITS, data_yaml, make_layout, plan_scenes, render_scene
 from pipeline.vision.enhance import enhance
-from pipeline.vision.params import ScenesParams
 from pipeline.vision.scene import ScenePlan, Studio
 from pipeline.vision.vulkan import ensure_vulkan
 

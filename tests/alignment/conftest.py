@@ -3,15 +3,13 @@ QA setup over the tiny process sheet: the model's tests train in seconds."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 import torch
 from transformers import AutoTokenizer, BertConfig, BertModel, LlamaConfig, LlamaForCausalLM
 
-from pipeline.config import load_params
 from pipeline.encoders.text import resolve_model_path
 from pipeline.encoders.vocabulary import Dictionary
+from pipeline.params import AlignParams, load_params
 from pipeline.qa.synthesis import sample_graph_questions
 from pipeline.qa.templates import TEMPLATES, template_ids
 
@@ -60,10 +58,11 @@ def tiny_qa(tiny_graph):
     return tiny_graph, dictionary, semantic, records
 
 
-def align_params(backbone_dir, **changes):
-    """The repository's align params pointed at a local tiny backbone, small and fast."""
-    p = load_params().align
-    backbone = dataclasses.replace(p.backbone, model_path=str(backbone_dir), **changes.pop("backbone", {}))
-    gcn = dataclasses.replace(p.gcn, init_dim=16, embed_dim=16, dropout=0.0)
+def align_params(backbone_dir, **changes) -> AlignParams:
+    """The repository's align params pointed at a local tiny backbone, small and fast
+    (validated like params.yaml)."""
+    p = load_params().align.model_dump()
+    backbone = {**p["backbone"], "model_path": str(backbone_dir), **changes.pop("backbone", {})}
+    gcn = {**p["gcn"], "init_dim": 16, "embed_dim": 16, "dropout": 0.0}
     settings = dict(batch_size=4, lr=3e-3, warmup_fraction=0.0, epochs=40, projector_activation="none")
-    return dataclasses.replace(p, backbone=backbone, gcn=gcn, **{**settings, **changes})
+    return AlignParams.checked({**p, "backbone": backbone, "gcn": gcn, **settings, **changes}, "tests", "align")

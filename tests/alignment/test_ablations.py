@@ -7,9 +7,8 @@ import torch
 
 from pipeline.alignment.checkpoint import build_qa_model
 from pipeline.alignment.flows import ablation_params
-from pipeline.alignment.model import ModelConfig
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
+from pipeline.params import load_params
 from tests.alignment.conftest import align_params
 
 QUESTION = "What does TX01S_Operation2_1 act on?"
@@ -67,9 +66,7 @@ def test_ablation_overrides_are_checked():
     align = load_params().align
     p = ablation_params(align, {"projector_activation": "softmax"}, 100, 1)
     assert (p.projector_activation, p.train_pairs, p.epochs, p.ablation) == ("softmax", 100, 1, "none")
-    with pytest.raises(ConfigError, match="unknown key.*no_such_key.*comparison.ablations.odd"):
+    with pytest.raises(ConfigError, match=r"^params.yaml: comparison.ablations.odd.no_such_key: unknown key \("):
         ablation_params(align, {"no_such_key": 1}, 100, 1, name="odd")
-    with pytest.raises(ConfigError, match="ablation' must be none, no_gcn"):
+    with pytest.raises(ConfigError, match="comparison.ablations.variant.ablation: must be 'none', 'no_gcn'"):
         ablation_params(align, {"ablation": "no_graph"}, 1, 1)
-    with pytest.raises(ConfigError, match="align.ablation must be one of"):
-        ModelConfig("anchored", "pointer", 16, 16, "none", ablation="no_graph")

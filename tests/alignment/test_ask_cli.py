@@ -10,8 +10,8 @@ import torch
 from pipeline.alignment.checkpoint import build_qa_model, load_qa_model, save_qa_model
 from pipeline.alignment.training import train
 from pipeline.cli import main
-from pipeline.config import load_params
 from pipeline.metrics import accuracy, nlcs
+from pipeline.params import load_params
 from tests.alignment.conftest import align_params
 from tests.alignment.test_model import settings
 

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from pipeline.alignment.generation import (ConstrainedState, EntityTrie, _split, answer_ids, entity_ids,
-                                           separator_ids)
+from pipeline.alignment.generation import ConstrainedState, EntityTrie, _split, answer_ids, entity_ids, separator_ids
 from tests.alignment.conftest import _tokenizer
 
 

@@ -2,24 +2,23 @@
 
 from __future__ import annotations
 
-import dataclasses
+import json
 
 import pytest
 import torch
 
 from pipeline.alignment.checkpoint import build_qa_model, load_qa_model, save_qa_model
-from pipeline.alignment.inference import QAEngine, score_records
+from pipeline.alignment.inference import QAEngine, score_records, timed_indices
 from pipeline.alignment.training import TrainSettings, train
-from pipeline.config import load_params
 from pipeline.encoders.checkpoint import save_graph_encoder
 from pipeline.encoders.flows import build_model as build_link_predictor
 from pipeline.errors import ConfigError
+from pipeline.params import load_params
 from tests.alignment.conftest import MINILM, align_params
 
 
 def settings(p, seed=0) -> TrainSettings:
-    return TrainSettings(p.epochs, p.batch_size, p.lr, p.weight_decay, p.warmup_fraction, p.grad_clip,
-                         p.penalty_lambda, p.penalty_k, p.penalty_max_ratio, seed)
+    return TrainSettings.from_params(p, seed=seed)
 
 
 def trained(p, tiny_qa, graph_encoder_dir=None):
@@ -33,6 +32,7 @@ def trained(p, tiny_qa, graph_encoder_dir=None):
     return model, inputs, before, curve
 
 
+@pytest.mark.sim   # 30 epochs of MiniLM (~45 s)
 def test_training_overfits_20_examples_and_leaves_the_backbone_unchanged(tiny_qa):
     # the packaged MiniLM (the default backbone): a random tiny encoder reads questions too poorly
     graph, _, _, records = tiny_qa
@@ -58,6 +58,29 @@ def test_pointer_answers_only_graph_entities_untrained(tiny_bert_dir, tiny_qa):
         assert answer.prediction == ", ".join(answer.entities)
 
 
+def test_batched_scoring_gives_the_batch_one_answers_and_times_a_spread_sample(tiny_bert_dir, tiny_qa):
+    graph, dictionary, semantic, records = tiny_qa
+    torch.manual_seed(1)
+    model, inputs = build_qa_model(align_params(tiny_bert_dir), dictionary, semantic)
+    engine = QAEngine(model, inputs)
+    one, one_metrics = score_records(engine, records, {graph.graph_id: graph})
+    many, many_metrics = score_records(engine, records, {graph.graph_id: graph}, batch_size=8, timed_questions=4)
+    assert [p["prediction"] for p in many] == [p["prediction"] for p in one]
+    assert [p["input"] for p in many] == [r["input"] for r in records]
+    assert one_metrics["timed_questions"] == len(records) and many_metrics["timed_questions"] == 4
+    assert [i for i, p in enumerate(many) if p["seconds"] is not None] == timed_indices(len(records), 4)
+    assert many_metrics["seconds_per_question"] > 0
+    assert {k: v for k, v in many_metrics.items() if k not in ("seconds_per_question", "timed_questions")} == \
+           {k: v for k, v in one_metrics.items() if k not in ("seconds_per_question", "timed_questions")}
+
+
+def test_timed_indices_spread_over_the_set():
+    assert timed_indices(10, None) == list(range(10))
+    assert timed_indices(10, 20) == list(range(10))
+    assert timed_indices(10, 3) == [0, 3, 6]
+    assert timed_indices(1000, 100)[-1] == 990 and len(timed_indices(1000, 100)) == 100
+
+
 def test_checkpoint_round_trip_gives_the_same_answers(tiny_bert_dir, tiny_qa, tmp_path):
     graph, dictionary, semantic, records = tiny_qa
     p = align_params(tiny_bert_dir, epochs=3)
@@ -68,6 +91,27 @@ def test_checkpoint_round_trip_gives_the_same_answers(tiny_bert_dir, tiny_qa, tm
     original = QAEngine(model, inputs)
     assert [loaded.answer(graph, r["input"]).prediction for r in records] == \
            [original.answer(graph, r["input"]).prediction for r in records]
+    config = json.loads((tmp_path / "qa" / "config.json").read_text())
+    assert list(config["align"]) == list(p.model_dump()) and config["text_encoder"] == text.model_dump()
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda c: c["align"].update(context_tokens=3), r"qa/config.json: align.context_tokens: must be >= 8, got 3"),
+    (lambda c: c["text_encoder"].update(poolin="mean"), r"qa/config.json: text_encoder.poolin: unknown key"),
+    (lambda c: c["model"].update(decoder="generate"), r"qa/config.json: model.decoder .* does not match align"),
+])
+def test_a_checkpoint_config_is_validated_like_params(tiny_bert_dir, tiny_qa, tmp_path, change, message):
+    _, dictionary, semantic, _ = tiny_qa
+    p = align_params(tiny_bert_dir, epochs=1)
+    torch.manual_seed(0)
+    model, _ = build_qa_model(p, dictionary, semantic)
+    save_qa_model(tmp_path / "qa", model, p, load_params().text_encoder, dictionary, semantic)
+    path = tmp_path / "qa" / "config.json"
+    config = json.loads(path.read_text())
+    change(config)
+    path.write_text(json.dumps(config))
+    with pytest.raises(ConfigError, match=message):
+        load_qa_model(tmp_path / "qa")
 
 
 def test_loading_a_missing_model_is_a_clear_error(tmp_path):
@@ -77,7 +121,7 @@ def test_loading_a_missing_model_is_a_clear_error(tmp_path):
 
 def test_paper_mode_uses_the_self_supervised_encoder(tiny_bert_dir, tiny_qa, tmp_path):
     graph, dictionary, semantic, records = tiny_qa
-    gp = dataclasses.replace(load_params().graph_encoder, init_dim=8, embed_dim=12)
+    gp = load_params().graph_encoder.model_copy(update={"init_dim": 8, "embed_dim": 12})
     save_graph_encoder(build_link_predictor(gp, gp.composition, dictionary.names, semantic), tmp_path / "ge")
     p = align_params(tiny_bert_dir, mode="paper", epochs=2)
     model, inputs, _, curve = trained(p, tiny_qa, tmp_path / "ge")
@@ -88,6 +132,7 @@ def test_paper_mode_uses_the_self_supervised_encoder(tiny_bert_dir, tiny_qa, tmp
     assert set(answer.entities) <= set(graph.entities)
 
 
+@pytest.mark.sim   # 30 epochs of a causal backbone (~20 s)
 def test_generate_decoder_with_a_tiny_llama(tiny_llama_dir, tiny_qa, tmp_path):
     graph, dictionary, semantic, records = tiny_qa
     p = align_params(tiny_llama_dir, decoder="generate", backbone={"kind": "causal"}, epochs=30, lr=1e-2,

@@ -6,6 +6,7 @@ import json
 import os
 import socket
 
+import pytest
 import torch
 import torch.distributed as dist
 import torch.multiprocessing as mp
@@ -13,6 +14,8 @@ import torch.multiprocessing as mp
 from pipeline.alignment.checkpoint import build_qa_model
 from pipeline.alignment.training import TrainSettings, train
 from tests.alignment.conftest import align_params
+
+pytestmark = pytest.mark.sim   # two gloo processes
 
 
 def _free_port() -> int:
@@ -28,8 +31,7 @@ def _fit(backbone_dir, tiny_qa, batch_size: int) -> tuple[list[float], list[floa
     torch.manual_seed(0)
     model, inputs = build_qa_model(p, dictionary, semantic)
     examples = [inputs.example(graph, r["input"], r["answer_entities"]) for r in records]
-    settings = TrainSettings(p.epochs, p.batch_size, p.lr, p.weight_decay, p.warmup_fraction, p.grad_clip,
-                             p.penalty_lambda, p.penalty_k, p.penalty_max_ratio, seed=0)
+    settings = TrainSettings.from_params(p, seed=0)
     curve = train(model, examples, inputs, {graph.graph_id: graph}, settings)
     trained = torch.cat([t.detach().flatten() for t in model.trainable_state().values()])
     return [s.loss for s in curve], [s.accuracy for s in curve], trained

@@ -17,7 +17,8 @@ from tests.alignment.conftest import MINILM
 def build(method, backbone_dir, tiny_doc_text, decoder="pointer", budget=256, targets=("query", "value")):
     torch.manual_seed(0)
     kind = "causal" if decoder == "generate" else "encoder"
-    model = TextQAModel(TextModelConfig(method, decoder, lora_targets=targets),
+    model = TextQAModel(TextModelConfig(method, decoder, max_answer_entities=32, lora_r=8, lora_alpha=16,
+                                        lora_targets=targets),
                         load_backbone(str(backbone_dir), kind))
     inputs = TextInputs(model.backbone.tokenizer, model.layout, model.config.source, budget, 256, 0.88,
                         {"TX01S": tiny_doc_text})
@@ -74,6 +75,7 @@ def test_a_small_budget_truncates_and_keeps_the_prompt_within_it(tiny_bert_dir, 
         assert e.truncated and e.context_length <= 40 + question + 2 + 4
 
 
+@pytest.mark.sim   # MiniLM training (~55 s)
 def test_text_triple_pointer_fits_20_examples_backbone_frozen(tiny_qa, tiny_doc_text):
     graph, _, _, records = tiny_qa
     model, inputs = build("text_triple", MINILM, tiny_doc_text)
@@ -87,6 +89,17 @@ def test_text_triple_pointer_fits_20_examples_backbone_frozen(tiny_qa, tiny_doc_
     _, metrics = score_records(TextQAEngine(model, inputs), answerable, {graph.graph_id: graph})
     # far above chance (one of ~11 mentioned entities); list order from text alone is learnt slowly
     assert metrics["accuracy"] >= 0.75
+
+
+def test_text_baseline_batched_scoring_gives_the_batch_one_answers(tiny_bert_dir, tiny_qa, tiny_doc_text):
+    graph, _, _, records = tiny_qa
+    torch.manual_seed(0)
+    model, inputs = build("text_triple", tiny_bert_dir, tiny_doc_text)
+    engine = TextQAEngine(model, inputs)
+    one, _ = score_records(engine, records, {graph.graph_id: graph})
+    many, metrics = score_records(engine, records, {graph.graph_id: graph}, batch_size=6, timed_questions=2)
+    assert [p["prediction"] for p in many] == [p["prediction"] for p in one]
+    assert metrics["timed_questions"] == 2
 
 
 def test_lora_trains_the_adapters_only(tiny_bert_dir, tiny_qa, tiny_doc_text):
@@ -108,6 +121,7 @@ def test_unknown_lora_targets_are_a_config_error(tiny_bert_dir, tiny_doc_text):
         build("text_triple_lora", tiny_bert_dir, tiny_doc_text, targets=("no_such_module",))
 
 
+@pytest.mark.sim   # ~7 s
 def test_generate_frozen_trains_nothing_and_lora_generate_trains(tiny_llama_dir, tiny_qa, tiny_doc_text):
     graph, _, _, records = tiny_qa
     frozen, inputs = build("text_triple", tiny_llama_dir, tiny_doc_text, decoder="generate",

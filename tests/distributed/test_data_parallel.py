@@ -34,6 +34,7 @@ def test_ranks_above_zero_get_a_prefect_home_of_their_own(monkeypatch, tmp_path)
     assert os.environ["PREFECT_HOME"] == str(tmp_path / "rank-1")
 
 
+@pytest.mark.sim   # torchrun
 def test_a_failing_rank_fails_the_launch_with_a_clear_error(tmp_path):
     script = tmp_path / "fails.py"
     script.write_text("import os, sys\nsys.exit(3 if os.environ['RANK'] == '1' else 0)\n")
@@ -41,10 +42,12 @@ def test_a_failing_rank_fails_the_launch_with_a_clear_error(tmp_path):
         data_parallel.launch(str(script), 2)
 
 
+@pytest.mark.sim   # torchrun, two processes
 def test_launch_runs_every_rank(tmp_path):
     script = tmp_path / "ranks.py"
     script.write_text("import os, pathlib\n"
-                      f"pathlib.Path({str(tmp_path)!r}, 'rank' + os.environ['RANK']).write_text(os.environ['WORLD_SIZE'])\n")
+                      f"pathlib.Path({str(tmp_path)!r}, 'rank' + os.environ['RANK'])"
+                      ".write_text(os.environ['WORLD_SIZE'])\n")
     data_parallel.launch(str(script), 2)
     assert sorted(p.name for p in tmp_path.glob("rank?")) == ["rank0", "rank1"]
     assert (tmp_path / "rank1").read_text() == "2"

@@ -5,8 +5,15 @@ from __future__ import annotations
 import pytest
 import torch
 
-from pipeline.encoders.compgcn import (COMPOSITIONS, CompGCNConv, CompGCNEncoder, circular_correlation, compose,
-                                       link_prediction_loss, score_all)
+from pipeline.encoders.compgcn import (
+    COMPOSITIONS,
+    CompGCNConv,
+    CompGCNEncoder,
+    circular_correlation,
+    compose,
+    link_prediction_loss,
+    score_all,
+)
 
 
 def toy_graph(n=6, r=3, e=10, seed=0):
@@ -64,9 +71,10 @@ def test_encoder_shapes_and_zero_layer_baseline():
     edge_index, edge_type = toy_graph()
     x = torch.randn(6, 12)
     for layers in (0, 1, 2):
-        ent, rel = CompGCNEncoder(12, 3, init_dim=8, embed_dim=10, num_layers=layers)(x, edge_index, edge_type)
+        encoder = CompGCNEncoder(12, 3, init_dim=8, embed_dim=10, num_layers=layers, composition="corr", dropout=0.1)
+        ent, rel = encoder(x, edge_index, edge_type)
         assert ent.shape == (6, 10) and rel.shape == (6, 10)
-    baseline = CompGCNEncoder(12, 3, 8, 10, num_layers=0)
+    baseline = CompGCNEncoder(12, 3, 8, 10, num_layers=0, composition="corr", dropout=0.1)
     assert len(baseline.layers) == 0
 
 
@@ -75,7 +83,7 @@ def test_encoder_takes_any_input_features():
     edge_index, edge_type = toy_graph()
     x = torch.cat([torch.randn(6, 12), torch.zeros(6, 1)], dim=1)
     x[2, -1] = 1.0
-    enc = CompGCNEncoder(13, 3, 8, 10).eval()
+    enc = CompGCNEncoder(13, 3, 8, 10, num_layers=2, composition="corr", dropout=0.1).eval()
     a, _ = enc(x, edge_index, edge_type)
     x2 = x.clone()
     x2[2, -1] = 0.0

@@ -8,9 +8,17 @@ import torch
 
 from pipeline.encoders.checkpoint import load_graph_encoder, save_graph_encoder
 from pipeline.encoders.compgcn import CompGCNEncoder
-from pipeline.encoders.link_prediction import (NUM_RELATIONS, EntityFeatures, LinkPredictor, TrainConfig,
-                                               embed_graph, evaluate_link_prediction, hold_out_edges,
-                                               to_graph_data, train_link_prediction)
+from pipeline.encoders.link_prediction import (
+    NUM_RELATIONS,
+    EntityFeatures,
+    LinkPredictor,
+    TrainConfig,
+    embed_graph,
+    evaluate_link_prediction,
+    hold_out_edges,
+    to_graph_data,
+    train_link_prediction,
+)
 from pipeline.encoders.vocabulary import Dictionary
 
 
@@ -38,7 +46,8 @@ def test_training_lowers_loss_and_beats_chance(corpus_graphs):
     model = small_model(d.names, random_semantic(d.names))
     held = {graphs[0].graph_id: hold_out_edges(graphs[0], 0.1, random.Random(0))[1]}
     data = [to_graph_data(g, [t for t in g.triples if t not in set(held.get(g.graph_id, []))]) for g in graphs]
-    curve = train_link_prediction(model, data, TrainConfig(epochs=8, batch_graphs=2, lr=0.01, label_smoothing=0.1, seed=0))
+    config = TrainConfig(epochs=8, batch_graphs=2, lr=0.01, label_smoothing=0.1, seed=0)
+    curve = train_link_prediction(model, data, config)
     assert curve[-1] < curve[0]
     metrics = evaluate_link_prediction(model, graphs[:1], held)
     chance = sum(1 / r for r in range(1, len(graphs[0].entities) + 1)) / len(graphs[0].entities)

@@ -92,7 +92,8 @@ def test_duplicate_ids(tiny_doc_text):
     assert any(line == line_of(bad, "| 1.1 | apply") and "duplicate operation 1.1" in msg for line, msg in errs)
     bad = replace_line(tiny_doc_text, "## Step 2 — Fit the seat", "## Step 1 — Fit the seat")
     assert any("duplicate step 1" in msg for _, msg in errors_of(bad))
-    bad = replace_line(tiny_doc_text, "| Grease | 1 | consumable |", "| Grease | 1 | consumable |\n| grease | 1 | consumable |")
+    bad = replace_line(tiny_doc_text, "| Grease | 1 | consumable |",
+                       "| Grease | 1 | consumable |\n| grease | 1 | consumable |")
     assert any("duplicate part 'grease'" in msg for _, msg in errors_of(bad))
 
 

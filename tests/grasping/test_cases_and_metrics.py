@@ -7,11 +7,10 @@ import json
 
 import pytest
 
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
 from pipeline.grasping.cases import PredictionsError, planning_cases, read_predictions, scenes_for_case
 from pipeline.grasping.metrics import summarise, summarise_episodes
-from pipeline.grasping.params import CasesParams, grasp_params
+from pipeline.params import CasesParams, GraspParams, load_params
 from tests.conftest import REPO
 
 CASES = CasesParams(single=5, multi=5, runs=2, max_targets=3, prefer_buried=True, answers="predicted")
@@ -52,7 +51,7 @@ def test_cases_come_from_answers_naming_objects_of_held_out_scenes():
 def test_gold_answers_can_drive_the_cases_instead_of_the_predicted_ones():
     wrong = [{**PREDICTIONS[0], "prediction": "HTRV16M_B0A_Step2"}]     # the model named no object
     assert planning_cases(wrong, SCENES, CASES, seed=0) == []
-    gold = CasesParams(5, 5, 2, 3, True, "gold")
+    gold = CASES.model_copy(update={"answers": "gold"})
     assert [c.targets for c in planning_cases(wrong, SCENES, gold, seed=0)] == [("Valve_Body",)]
 
 
@@ -60,7 +59,7 @@ def test_runs_prefer_the_scenes_where_the_target_is_most_buried():
     case = planning_cases(PREDICTIONS, SCENES, CASES, seed=0)[0]
     runs = scenes_for_case(case, SCENES, CASES, seed=0)
     assert [s["scene"] for s in runs] == ["scene_0002", "scene_0001"]   # 2 objects on the body, then 1
-    three = scenes_for_case(case, SCENES, CasesParams(1, 1, 3, 3, True, "predicted"), seed=0)
+    three = scenes_for_case(case, SCENES, CASES.model_copy(update={"single": 1, "multi": 1, "runs": 3}), seed=0)
     assert [s["scene"] for s in three] == ["scene_0002", "scene_0001", "scene_0002"]
 
 
@@ -99,21 +98,25 @@ def test_figures_on_a_hand_worked_pair_of_episodes():
 
 
 def test_grasp_params_are_checked():
-    params = load_params(REPO / "params.yaml")
-    assert grasp_params(params).settings() == [("geometric", "ground_truth"), ("geometric", "detector"),
-                                               ("oracle", "ground_truth")]
-    bad = copy.deepcopy(params)
-    bad.extra["grasp"]["planners"] = ["geometric", "mllm"]
-    with pytest.raises(ConfigError, match="grasp.mllm.endpoint' must be set when planners lists mllm"):
-        grasp_params(bad)
-    bad.extra["grasp"]["planners"] = ["telepathy"]
-    with pytest.raises(ConfigError, match="grasp.planners"):
-        grasp_params(bad)
-    bad = copy.deepcopy(params)
-    bad.extra["grasp"]["gripper"]["offsets"] = 4
-    with pytest.raises(ConfigError, match="gripper.offsets' must be odd"):
-        grasp_params(bad)
-    bad = copy.deepcopy(params)
-    del bad.extra["grasp"]["cases"]["runs"]
-    with pytest.raises(ConfigError, match="missing key"):
-        grasp_params(bad)
+    grasp = load_params(REPO / "params.yaml").grasp
+    assert grasp.settings() == [("geometric", "ground_truth"), ("geometric", "detector"), ("oracle", "ground_truth")]
+    raw = grasp.model_dump()
+
+    def check(data):
+        return GraspParams.checked(data, "params.yaml", "grasp")
+
+    bad = copy.deepcopy(raw)
+    bad["planners"] = ["geometric", "mllm"]
+    with pytest.raises(ConfigError, match="grasp.mllm.endpoint: must be set when planners lists mllm"):
+        check(bad)
+    bad["planners"] = ["telepathy"]
+    with pytest.raises(ConfigError, match=r"grasp.planners\[0\]: must be 'geometric', 'mllm' or 'oracle'"):
+        check(bad)
+    bad = copy.deepcopy(raw)
+    bad["gripper"]["offsets"] = 4
+    with pytest.raises(ConfigError, match="grasp.gripper.offsets: must be odd, got 4"):
+        check(bad)
+    bad = copy.deepcopy(raw)
+    del bad["cases"]["runs"]
+    with pytest.raises(ConfigError, match="grasp.cases.runs: missing"):
+        check(bad)

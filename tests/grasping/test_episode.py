@@ -6,22 +6,24 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.config import load_params
 from pipeline.grasping.cases import PlanningCase
 from pipeline.grasping.episode import EpisodeRunner, capture
-from pipeline.grasping.params import grasp_params
 from pipeline.grasping.planners import GeometricPlanner, OraclePlanner
 from pipeline.grasping.task import BinPickConfig, make_env
+from pipeline.params import load_params
 from pipeline.vision.catalogue import read_catalogue
 from pipeline.vision.vulkan import ensure_vulkan
 from tests.conftest import REPO
+
+pytestmark = pytest.mark.sim   # ManiSkill episodes, mplib
 
 
 @pytest.fixture(scope="module")
 def env(objects_dir):
     ensure_vulkan()
-    config = BinPickConfig(classes=tuple(read_catalogue(objects_dir)), objects_dir=str(objects_dir))
-    env = make_env(config)
+    params = load_params(REPO / "params.yaml")
+    config = BinPickConfig.from_params(read_catalogue(objects_dir), str(objects_dir), params.scenes, params.grasp)
+    env = make_env(config, params.grasp.sim_backend)
     yield env
     env.close()
 
@@ -34,7 +36,7 @@ def lone(name: str, z: float, extra: list | None = None) -> dict:
 
 @pytest.mark.parametrize("planner", [OraclePlanner(), None])
 def test_one_short_episode_grasps_and_lifts_a_lone_object(env, planner):
-    params = grasp_params(load_params(REPO / "params.yaml"))
+    params = load_params(REPO / "params.yaml").grasp
     planner = planner or GeometricPlanner(params.occlusion)
     case = PlanningCase("lone", "single", "Which part?", "HTRV16M_B0A", ("Valve_Body",), "Valve_Body")
     result = EpisodeRunner(env, params).run(case, lone("Valve_Body", 0.03), planner, "ground_truth", frames=True)

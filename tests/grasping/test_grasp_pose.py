@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.grasping.grasp_pose import grasp_candidates, gripper_collisions, plan_grasp
-from pipeline.grasping.params import GripperParams
+from pipeline.params.grasp import GripperParams
 
 MM = 1e-3
 GRIPPER = GripperParams(max_width_mm=76, finger_depth_mm=[15, 8], finger_width_mm=22, finger_thickness_mm=16,

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from pipeline.grasping.mllm import ChatClient, MllmPlanner, ReplyError, build_prompt, parse_reply
-from pipeline.grasping.params import MllmParams, OcclusionParams
 from pipeline.grasping.planners import GeometricPlanner
+from pipeline.params.grasp import MllmParams, OcclusionParams
 from tests.grasping.test_occlusion import state
 
 BOXES = {"Valve_Body": (30, 30, 90, 130, 0.030), "Locknut_M10x1": (45, 60, 70, 95, 0.045)}
@@ -60,7 +60,7 @@ def server():
 def planner_for(server: ChatServer) -> MllmPlanner:
     params = MllmParams(endpoint=server.url, model="test-vlm", api_key_env="ASSEMMATE_TEST_KEY", timeout_s=5,
                         max_reply_bytes=2048)
-    return MllmPlanner(params, GeometricPlanner(OcclusionParams(3, 4.0, 0.3)))
+    return MllmPlanner(params, GeometricPlanner(OcclusionParams(border_px=3, height_margin_mm=4.0, min_overlap=0.3)))
 
 
 def choose(server: ChatServer, reply: tuple[int, str | bytes]):

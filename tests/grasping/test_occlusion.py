@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from pipeline.grasping.occlusion import blockers, next_removal, optimal_next, perceived_relation
-from pipeline.grasping.params import OcclusionParams
 from pipeline.grasping.perception import Observation, Percept
 from pipeline.grasping.planners import GeometricPlanner, OraclePlanner, PlanningState
+from pipeline.params.grasp import OcclusionParams
 
 PARAMS = OcclusionParams(border_px=3, height_margin_mm=4.0, min_overlap=0.3)
 SHAPE = (120, 160)

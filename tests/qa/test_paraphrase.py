@@ -9,7 +9,7 @@ from http.server import BaseHTTPRequestHandler, HTTPServer
 
 import pytest
 
-from pipeline.config import ParaphraseParams
+from pipeline.params.data import ParaphraseParams
 from pipeline.qa.paraphrase import paraphrase_records
 
 
@@ -52,7 +52,8 @@ def record(question="What does CV01S_Operation1_1 act on?", anchor="CV01S_Operat
 def test_good_malformed_and_failed_replies(server, monkeypatch, caplog):
     httpd, replies, seen_auth = server
     monkeypatch.setenv("TEST_PARAPHRASE_KEY", "s3cret")
-    params = ParaphraseParams(True, f"http://127.0.0.1:{httpd.server_port}/v1", "m", "TEST_PARAPHRASE_KEY", 5.0)
+    params = ParaphraseParams(enabled=True, base_url=f"http://127.0.0.1:{httpd.server_port}/v1", model="m",
+                              api_key_env="TEST_PARAPHRASE_KEY", timeout_s=5.0)
     replies += [("Which object is worked on in CV01S_Operation1_1?",),   # good
                 ("Which object is worked on in that operation?",),     # lost the anchor
                 ("line one?\nline two?",),                             # not one line
@@ -69,6 +70,7 @@ def test_good_malformed_and_failed_replies(server, monkeypatch, caplog):
 
 
 def test_unreachable_endpoint_keeps_templates():
-    params = ParaphraseParams(True, "http://127.0.0.1:9/v1", "m", "NO_SUCH_ENV", 1.0)
+    params = ParaphraseParams(enabled=True, base_url="http://127.0.0.1:9/v1", model="m", api_key_env="NO_SUCH_ENV",
+                              timeout_s=1.0)
     out = paraphrase_records([record()], params, logging.getLogger("test"))
     assert out == [record()]

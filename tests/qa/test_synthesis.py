@@ -16,7 +16,6 @@ from pipeline.qa.facts import CATEGORIES
 from pipeline.qa.synthesis import exhaustive_graph_questions, sample_graph_questions
 from pipeline.qa.templates import TEMPLATES, split_templates
 
-
 PARTICIPLES = {"place": "placed", "insert": "inserted", "push": "pushed", "press": "pressed", "fit": "fitted",
                "screw": "screwed", "mount": "mounted", "apply": "applied", "align": "aligned", "turn": "turned",
                "hold": "held", "seal": "sealed", "heat": "heated", "tighten": "tightened"}
@@ -97,7 +96,8 @@ def test_every_test_question_is_answerable_from_its_graph(corpus_graphs, seen_he
 def test_subgraph_and_random_questions_are_answerable(corpus_graphs, seen_held):
     seen, held = seen_held
     subs = sample_subgraphs(corpus_graphs[:12], 40, 2, 5, seed=1)
-    rand = random_graphs(corpus_graphs, "step", 3, 4, 8, 0, set()) + random_graphs(corpus_graphs, "operation", 3, 4, 8, 0, set())
+    rand = (random_graphs(corpus_graphs, "step", 3, 4, 8, 0, set())
+            + random_graphs(corpus_graphs, "operation", 3, 4, 8, 0, set()))
     for g in subs + rand:
         check_answerable(g, sample_graph_questions(g, 60, seen, seen, seed=0, tag="train"))
 

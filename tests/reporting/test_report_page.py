@@ -32,7 +32,8 @@ def write_reports(root: Path) -> Path:
     """A reports/ directory as the stages leave it, tiny."""
     r = root / "reports"
     files = {
-        "qa_metrics.json": {"test": _metrics(), "random": _metrics(by_level={"step": _metrics(), "operation": _metrics()})},
+        "qa_metrics.json": {"test": _metrics(),
+                            "random": _metrics(by_level={"step": _metrics(), "operation": _metrics()})},
         "predictions/test.json": [
             {"input": "What tool is used in step 1 of the CV01S?", "output": "Torque Wrench",
              "prediction": "Torque Wrench", "kind": "single", "category": "tool", "correct": 1.0},
@@ -158,6 +159,7 @@ def _timings() -> list[FlowTiming]:
     return flow_timings()
 
 
+@pytest.mark.sim   # Prefect flows on a temporary server (~18 s)
 def test_flow_timings_list_each_flows_last_run():
     _timed()
     timings = {t.stage: t for t in _timings()}

@@ -2,27 +2,24 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
-from pipeline.config import load_params
 from pipeline.errors import ConfigError
+from pipeline.params import ScenesParams, load_params
 from pipeline.vision import vulkan
 from pipeline.vision.catalogue import product_family, read_catalogue
 from pipeline.vision.dataset import plan_scenes
-from pipeline.vision.params import scenes_params
 from pipeline.vision.scene_flow import _throughput
 
 
 @pytest.fixture(scope="module")
 def params():
-    return scenes_params(load_params())
+    return load_params().scenes
 
 
 def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
     classes = read_catalogue(objects_dir)
-    p = dataclasses.replace(params, scenes=20, val_fraction=0.15, test_fraction=0.15, objects_per_scene=22)
+    p = params.model_copy(update={"scenes": 20, "val_fraction": 0.15, "test_fraction": 0.15, "objects_per_scene": 22})
     plans = plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=0)
     assert [pl.split for pl in plans].count("test") == 3 and [pl.split for pl in plans].count("val") == 3
     assert [pl.family for pl in plans[:2]] == ["CV", "HTRV"]          # products in turn
@@ -36,14 +33,11 @@ def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
 
 
 def test_split_fractions_that_leave_no_training_scene_are_refused(params):
-    raw = load_params()
-    bad = dataclasses.replace(raw, extra={**raw.extra, "scenes": {**raw.extra["scenes"], "val_fraction": 0.5,
-                                                                    "test_fraction": 0.5}})
-    with pytest.raises(ConfigError, match="val_fraction"):
-        scenes_params(bad)
-    worse = dataclasses.replace(raw, extra={**raw.extra, "scenes": {**raw.extra["scenes"], "objects_per_scene": 300}})
-    with pytest.raises(ConfigError, match="objects_per_scene"):
-        scenes_params(worse)
+    raw = params.model_dump()
+    with pytest.raises(ConfigError, match=r"scenes.test_fraction: .*val_fraction \+ test_fraction must be < 1"):
+        ScenesParams.checked({**raw, "val_fraction": 0.5, "test_fraction": 0.5}, prefix="scenes")
+    with pytest.raises(ConfigError, match=r"scenes.objects_per_scene: must be in \[1, 254\], got 300"):
+        ScenesParams.checked({**raw, "objects_per_scene": 300}, prefix="scenes")
 
 
 def test_throughput_counts_only_scenes_started_after_the_warm_up():

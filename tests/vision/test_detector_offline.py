@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 import pytest
 
+from pipeline.params.vision import DetectorParams
 from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
 from pipeline.vision.labels import mask_polygon, yolo_line
-from pipeline.vision.params import DetectorParams
 
 SIZE = 96
 
@@ -68,6 +68,7 @@ def no_network(monkeypatch):
     return attempts
 
 
+@pytest.mark.sim   # YOLO training and prediction
 def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_network, monkeypatch):
     monkeypatch.chdir(tmp_path)                      # settings, font and runs go under ./.cache
     data = _synthetic_dataset(tmp_path / "dataset")

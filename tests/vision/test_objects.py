@@ -36,6 +36,7 @@ def _group_faces(path):
     return [trimesh.Trimesh(np.array(vertices), np.array(faces)) for faces in groups]
 
 
+@pytest.mark.sim   # SAPIEN (~9 s)
 def test_collision_meshes_are_convex_decompositions_and_visuals_watertight(objects_dir):
     import sapien
 

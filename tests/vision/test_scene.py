@@ -2,25 +2,24 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
-from pipeline.config import load_params
+from pipeline.params import load_params
 from pipeline.vision.catalogue import read_catalogue
 from pipeline.vision.dataset import make_layout, plan_scenes, render_scene
 from pipeline.vision.labels import filled, polygon_mask
-from pipeline.vision.params import scenes_params
 from pipeline.vision.scene import ScenePlan, StackedScene, Studio
 from pipeline.vision.vulkan import ensure_vulkan
+
+pytestmark = pytest.mark.sim   # SAPIEN rendering and physics
 
 
 @pytest.fixture(scope="module")
 def params():
-    p = scenes_params(load_params())
-    still = dataclasses.replace(p.camera, tilt_deg=0.0, roll_deg=0.0, target_jitter_mm=0.0)
-    return dataclasses.replace(p, camera=still, views_per_scene=2)
+    p = load_params().scenes
+    still = p.camera.model_copy(update={"tilt_deg": 0.0, "roll_deg": 0.0, "target_jitter_mm": 0.0})
+    return p.model_copy(update={"camera": still, "views_per_scene": 2})
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +62,7 @@ def test_a_rendered_scene_writes_consistent_labels_and_annotations(studio, param
     import cv2
 
     classes = read_catalogue(objects_dir)
-    p = dataclasses.replace(params, scenes=1, test_fraction=0.0, val_fraction=0.0, objects_per_scene=8)
+    p = params.model_copy(update={"scenes": 1, "test_fraction": 0.0, "val_fraction": 0.0, "objects_per_scene": 8})
     (plan,) = plan_scenes(classes, ["HTRV16M_B0A"], p, seed=3)
     assert len(plan.class_ids) == 8 and all("HTRV16M_B0A" in classes[c].products for c in plan.class_ids)
     make_layout(tmp_path)
@@ -90,8 +89,8 @@ def test_a_rendered_scene_writes_consistent_labels_and_annotations(studio, param
 def test_a_scene_settles_the_same_in_a_fresh_and_in_a_used_studio(params, objects_dir):
     """The process-pool worker a scene lands in does not change it (determinism by seed)."""
     classes = read_catalogue(objects_dir)
-    p = dataclasses.replace(params, objects_per_scene=6)
-    first, second = plan_scenes(classes, ["HTRV16M_B0A"], dataclasses.replace(p, scenes=2), seed=5)
+    p = params.model_copy(update={"objects_per_scene": 6})
+    first, second = plan_scenes(classes, ["HTRV16M_B0A"], p.model_copy(update={"scenes": 2}), seed=5)
 
     def settled(studio, plans):
         for plan in plans:

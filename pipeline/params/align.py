@@ -1,0 +1,101 @@
+"""The graph-QA sections of params.yaml: ``align`` (the model around a frozen backbone and
+its training) and ``comparison`` (the paper's Table 2: baselines and ablations on a smaller
+budget, each ablation a set of ``align`` overrides checked like ``align`` itself)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, ValidationError, ValidationInfo, model_validator
+
+from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, MODES
+from pipeline.encoders.choices import COMPOSITIONS
+from pipeline.params.base import Device, FieldError, Section, describe, dotted
+
+
+class BackboneParams(Section):
+    model_path: str                    # package:NAME or a directory with config.json (never a hub)
+    kind: Literal[BACKBONE_KINDS]      # encoder (AutoModel, BERT family) | causal (AutoModelForCausalLM)
+    load_in_4bit: bool                 # causal on CUDA only, through bitsandbytes
+
+
+class GCNParams(Section):
+    """The anchored mode's CompGCN (trained with the projectors)."""
+
+    init_dim: Annotated[int, Field(ge=1)]
+    embed_dim: Annotated[int, Field(ge=1)]
+    layers: Annotated[int, Field(ge=0)]
+    composition: Literal[COMPOSITIONS]
+    dropout: Annotated[float, Field(ge=0, lt=1)]
+
+
+class AlignParams(Section):
+    """Field order is the layout of ``align`` in a checkpoint's config.json: keep it."""
+
+    mode: Literal[MODES]               # anchored: CompGCN over name vectors + mention flags (ours) | paper
+    backbone: BackboneParams
+    decoder: Literal[DECODERS]         # pointer: picks entity tokens | generate: free text (causal backbones)
+    constrain_generation: bool         # generate: only the graph's entity names can be produced
+    max_answer_tokens: Annotated[int, Field(ge=1)]     # generate: longest answer in tokens
+    max_answer_entities: Annotated[int, Field(ge=1)]   # pointer: longest answer list
+    projector_activation: Literal[ACTIVATIONS]         # softmax (paper) | none, on each projector's output
+    context_tokens: Annotated[int, Field(ge=8)]        # in-context budget a question (text + graph tokens)
+    max_graph_tokens: Annotated[int, Field(ge=1)]      # at most this many graph tokens
+    fuzzy_cutoff: Annotated[float, Field(gt=0, le=1)]  # entity linking: difflib ratio a misspelt name must reach
+    gcn: GCNParams
+    train_pairs: Annotated[int, Field(ge=1)] | None    # the first N pairs of data/qa/train.json (null: all)
+    epochs: Annotated[int, Field(ge=1)]
+    batch_size: Annotated[int, Field(ge=1)]
+    lr: Annotated[float, Field(gt=0)]
+    weight_decay: Annotated[float, Field(ge=0)]        # AdamW
+    warmup_fraction: Annotated[float, Field(ge=0, lt=1)]   # linear warm-up share of the steps, then cosine
+    grad_clip: Annotated[float, Field(gt=0)]           # max gradient norm
+    penalty_lambda: Annotated[float, Field(ge=0)]      # loss: capped top-k logit penalty
+    penalty_k: Annotated[int, Field(ge=1)]
+    penalty_max_ratio: Annotated[float, Field(ge=0)]
+    device: Device
+    ablation: Literal[ABLATIONS]       # none (ours) | no_gcn | no_relation | no_entity (pipeline.alignment.model)
+
+    @model_validator(mode="after")
+    def _generate_needs_causal(self) -> AlignParams:
+        if self.decoder == "generate" and self.backbone.kind != "causal":
+            raise FieldError("decoder", f"must be pointer with backbone.kind {self.backbone.kind!r} (generate "
+                                        f"needs a causal backbone), got {self.decoder!r}")
+        return self
+
+
+class LoraParams(Section):
+    """The +LoRA baselines' adapters (peft) on the backbone's attention."""
+
+    r: Annotated[int, Field(ge=1)]
+    alpha: int
+    target_modules: list[str]          # BERT: [query, value]; LLaMA: [q_proj, v_proj]
+
+
+class ComparisonParams(Section):
+    train_pairs: Annotated[int, Field(ge=1)]           # pairs of data/qa/train.json (seeded, stratified by product)
+    epochs: Annotated[int, Field(ge=1)]
+    test_questions: Annotated[int, Field(ge=1)] | None     # held-out questions scored (null: all)
+    random_questions: Annotated[int, Field(ge=1)] | None   # random-graph questions scored (null: all)
+    retrieval_tokens: Annotated[int, Field(ge=16)]     # text baselines: most tokens of knowledge in the prompt
+    lora: LoraParams
+    ablations: dict[str, dict[str, Any]]   # name -> align overrides (top-level align keys; the rest as align)
+
+
+def with_overrides(align: AlignParams, overrides: dict[str, Any], where: str = "params.yaml",
+                   prefix: str = "comparison.ablations.variant", *, check_devices: bool = True) -> AlignParams:
+    """``align`` with top-level ``overrides``, validated like ``align``; errors name
+    ``prefix.KEY`` (a :class:`ConfigError` line)."""
+    return AlignParams.checked({**align.model_dump(), **overrides}, where, prefix, check_devices=check_devices)
+
+
+def check_ablations(align: AlignParams, comparison: ComparisonParams, info: ValidationInfo) -> None:
+    """Every ``comparison.ablations`` entry applied to ``align`` must validate (at load time,
+    so that a typo fails the first stage, not the ablate stage): a :class:`FieldError` naming
+    ``comparison.ablations.NAME.KEY`` otherwise."""
+    for name, overrides in comparison.ablations.items():
+        try:
+            AlignParams.model_validate({**align.model_dump(), **overrides}, context=info.context)
+        except ValidationError as e:
+            path, message = describe(e.errors(include_url=False)[0], AlignParams)
+            raise FieldError(dotted(("comparison", "ablations", name, *path)), message) from None

@@ -1,0 +1,99 @@
+"""The ``grasp`` section of params.yaml: QA answers -> grasp plans run by a Panda in
+ManiSkill, with its planning ``cases``, the ``gripper`` geometry, the geometric planner's
+``occlusion`` estimate and the optional ``mllm`` planner."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from pipeline.grasping.choices import ANSWERS, PERCEPTIONS, PLANNERS, ROBOTS, SIM_BACKENDS
+from pipeline.params.base import FieldError, Section, rule
+
+Positive = Annotated[float, Field(gt=0)]
+XYZ = Annotated[list[float], Field(min_length=3, max_length=3)]   # [x, y, z]
+
+
+class CasesParams(Section):
+    single: Annotated[int, Field(ge=0)]        # single-hop planning cases (one target part)
+    multi: Annotated[int, Field(ge=0)]         # multi-hop planning cases (an ordered target sequence)
+    runs: Annotated[int, Field(ge=1)]          # runs a case, each in another held-out scene
+    max_targets: Annotated[int, Field(ge=2)]   # a multi-hop case keeps at most this many targets
+    prefer_buried: bool                        # rank a case's scenes by how buried its first target is
+    answers: Literal[ANSWERS]                  # predicted (the QA model's answers) | gold (the reference answers)
+
+
+class GripperParams(Section):
+    """Top-down grasps (geometry from the Panda hand's collision shapes)."""
+
+    max_width_mm: Positive             # widest object span the fingers close on (Panda opens 80 mm)
+    finger_depth_mm: Annotated[list[Positive], Field(min_length=1)]   # reach below an object's top, deepest
+                                       # preferred (a shallower grip fits between neighbours)
+    finger_width_mm: Positive          # a finger's extent across the closing axis
+    finger_thickness_mm: Positive      # ... and along it, from the tip up to finger_step_mm ...
+    finger_step_mm: Positive
+    finger_upper_thickness_mm: Positive   # ... and above that (a Panda finger widens outwards)
+    clearance_mm: Annotated[float, Field(ge=0)]       # free space wanted around each finger
+    tip_below_tcp_mm: Annotated[float, Field(ge=0)]   # the fingertips' lowest point below the tool centre point
+    floor_gap_mm: Annotated[float, Field(gt=-5)]      # fingertips stop this far above the floor (< 0: pressed)
+    max_contact_points: Annotated[int, Field(ge=0)]   # a grasp touching more scene points is in collision
+    angles: Annotated[int, Field(ge=1)]               # closing directions tried (over 180 deg)
+    offsets: Annotated[int, Field(ge=1), rule(lambda v: v % 2 == 1, "odd")]   # centres along the long axis
+
+
+class OcclusionParams(Section):
+    """The geometric planner's "lies on" estimate from masks and depth."""
+
+    border_px: Annotated[int, Field(ge=1)]            # masks closer than this many pixels touch
+    height_margin_mm: Annotated[float, Field(ge=0)]   # an object is above another when higher by this ...
+    min_overlap: Annotated[float, Field(ge=0, le=1)]  # ... and this share of its points lie over the other
+
+
+class MllmParams(Section):
+    """The mllm planner (off unless grasp.planners lists it)."""
+
+    endpoint: Annotated[str, rule(lambda v: v.startswith(("http://", "https://")), "an http(s) URL")
+                        ] | None       # OpenAI-compatible base URL (".../v1"); null: the planner is off
+    model: str
+    api_key_env: str                   # environment variable holding the key (never logged, may be unset)
+    timeout_s: Positive
+    max_reply_bytes: Annotated[int, Field(ge=256)]
+
+
+class GraspParams(Section):
+    robot: Literal[ROBOTS]             # ships with ManiSkill (docs/grasping.md)
+    sim_backend: Literal[SIM_BACKENDS]  # physx_cuda: the detector runs on CUDA too
+    sim_hz: Annotated[int, Field(ge=60)]      # physics steps a second
+    control_hz: Annotated[int, Field(ge=1)]   # arm commands a second (pd_joint_pos); divides sim_hz
+    contact_offset_mm: Positive        # PhysX contact offset in the task
+    robot_base_xyz_m: XYZ              # the Panda's base, facing +x
+    place_xyz_m: XYZ                   # where picked objects are released
+    camera_height_m: Positive          # overhead RGB-D camera above the tray centre
+    lift_m: Positive                   # a pick lifts this far above the tray walls
+    settle_s: Annotated[float, Field(ge=0)]   # simulated before the first picture
+    perception: Annotated[list[Literal[PERCEPTIONS]], Field(min_length=1)]
+    planners: Annotated[list[Literal[PLANNERS]], Field(min_length=1)]
+    detector_conf: Annotated[float, Field(gt=0, lt=1)]   # detections below this confidence are ignored
+    max_grasps_per_target: Annotated[int, Field(ge=1)]   # grasps a target may take before it is not reached
+    max_attempts_per_object: Annotated[int, Field(ge=1)]  # failed picks at one spot before giving it up
+    cases: CasesParams
+    gripper: GripperParams
+    occlusion: OcclusionParams
+    mllm: MllmParams
+    workers: Annotated[int, Field(ge=1)]      # parallel simulation processes
+    frame_strips: Annotated[int, Field(ge=0)]  # episodes a setting drawn as frame strips
+
+    @model_validator(mode="after")
+    def _across_keys(self) -> GraspParams:
+        if self.sim_hz % self.control_hz:
+            raise FieldError("control_hz", f"must divide sim_hz ({self.sim_hz}), got {self.control_hz}")
+        if "mllm" in self.planners and self.mllm.endpoint is None:
+            raise FieldError("mllm.endpoint", "must be set when planners lists mllm, got None")
+        return self
+
+    def settings(self) -> list[tuple[str, str]]:
+        """The (planner, perception) pairs evaluated. The oracle reads the simulator's
+        relation, so it runs with ground-truth perception only."""
+        return [(planner, perception) for planner in self.planners for perception in self.perception
+                if not (planner == "oracle" and perception != "ground_truth")]

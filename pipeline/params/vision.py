@@ -1,0 +1,87 @@
+"""The vision stages' sections of params.yaml: ``scenes`` (stacked bins rendered in SAPIEN,
+with a randomised ``camera`` and ``lighting`` per view) and ``detector`` (ultralytics
+YOLO11 segmentation, fully offline)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from pipeline.params.base import Device, FieldError, Section, low_high, rule
+
+OPTIMIZERS = ("SGD", "AdamW", "Adam", "auto")   # ultralytics' optimizer names
+
+
+class CameraParams(Section):
+    """A top-down-ish camera, randomised per view."""
+
+    fovy_deg: Annotated[float, Field(ge=10, le=120)]
+    height_m: Annotated[list[float], low_high(0, above=True)]   # above the tray floor
+    tilt_deg: float                    # off vertical, at a random azimuth
+    roll_deg: float                    # about the optical axis
+    target_jitter_mm: float            # the look-at point around the tray centre
+
+
+class LightingParams(Section):
+    ambient: Annotated[list[float], low_high(0)]
+    intensity: Annotated[list[float], low_high(0)]   # directional light, up to about 40 deg off vertical
+
+
+class ScenesParams(Section):
+    products: list[str] | None         # a scene holds one product's objects, filled up from its family (null: all)
+    scenes: Annotated[int, Field(ge=1)]            # settled scenes (split train/val/test by scene)
+    views_per_scene: Annotated[int, Field(ge=1)]   # randomised camera + lights per settled scene
+    objects_per_scene: Annotated[int, Field(ge=1, le=254)]   # 8-bit instance maps
+    image_width: Annotated[int, Field(ge=32)]
+    image_height: Annotated[int, Field(ge=32)]
+    tray_mm: Annotated[list[Annotated[float, Field(gt=0)]], Field(min_length=3, max_length=3)]  # length, width, wall
+    drop_height_mm: Annotated[list[float], low_high(0)]   # an object starts this high above the pile so far ...
+    drop_area: Annotated[float, Field(gt=0, le=1)]        # ... over this middle share of the tray
+    drop_wave_size: Annotated[int, Field(ge=1)]           # objects dropped together ...
+    drop_wave_s: Annotated[float, Field(ge=0)]            # ... and simulated this long before the next wave
+    physics_hz: Annotated[int, Field(ge=60)]              # simulation steps a second
+    settle_s: Annotated[float, Field(gt=0)]               # simulate at least this long ...
+    settle_max_s: float                                   # ... and at most this long (>= settle_s) ...
+    rest_speed_mm_s: Annotated[float, Field(gt=0)]        # ... until every object is slower than this
+    contact_offset_mm: Annotated[float, Field(gt=0)]      # PhysX contact offset
+    support_normal_deg: Annotated[float, Field(gt=0, lt=90)]   # a contact this near vertical is a support
+    colour_jitter: Annotated[float, Field(ge=0, le=1)]    # +- on each RGB channel of an object's colour
+    shadows: bool                                         # shadow maps (costly on the CPU renderer)
+    camera: CameraParams
+    lighting: LightingParams
+    val_fraction: Annotated[float, Field(ge=0, lt=1)]     # share of scenes in each held-out split
+    test_fraction: Annotated[float, Field(ge=0, lt=1)]
+    min_visible_fraction: Annotated[float, Field(ge=0, le=1)]   # labelled for YOLO when this share is seen ...
+    min_pixels: int                                       # ... and at least this many pixels
+    cover_fraction: Annotated[float, Field(gt=0, le=1)]   # i covers j when it hides this share of j's silhouette
+    workers: Annotated[int, Field(ge=1)]                  # parallel render processes
+    scenes_per_task: Annotated[int, Field(ge=1)]          # scenes a task renders (shaders compile once a process)
+    retries: Annotated[int, Field(ge=0)]                  # a failed task is retried this often
+    enhanced_examples: Annotated[int, Field(ge=0)]        # vision-enhanced example images in reports/scenes/
+
+    @model_validator(mode="after")
+    def _splits_and_settling(self) -> ScenesParams:
+        if self.val_fraction + self.test_fraction >= 1:
+            raise FieldError("test_fraction", f"must leave training scenes: val_fraction + test_fraction must be "
+                                              f"< 1, got {self.val_fraction} + {self.test_fraction}")
+        if self.settle_max_s < self.settle_s:
+            raise FieldError("settle_max_s", f"must be >= settle_s ({self.settle_s}), got {self.settle_max_s}")
+        return self
+
+
+class DetectorParams(Section):
+    model: Annotated[str, rule(lambda v: v.endswith(".yaml"), "an ultralytics model yaml (yolo11n-seg.yaml)")]
+    weights: str | None                # a local .pt to fine-tune from (never downloaded); null: from scratch
+    epochs: Annotated[int, Field(ge=1)]
+    imgsz: Annotated[int, Field(ge=32, multiple_of=32)]   # training and prediction size
+    batch: Annotated[int, Field(ge=1)]
+    nominal_batch: Annotated[int, Field(ge=1)]     # ultralytics steps the optimiser every nominal_batch images
+    warmup_epochs: Annotated[float, Field(ge=0)]
+    workers: Annotated[int, Field(ge=0)]           # dataloader processes
+    patience: int                                  # early stopping (epochs without improvement)
+    optimizer: Literal[OPTIMIZERS]
+    lr0: Annotated[float, Field(gt=0)]
+    mosaic: Annotated[float, Field(ge=0, le=1)]    # mosaic augmentation probability
+    close_mosaic: int                              # last epochs without mosaic
+    device: Device
