@@ -75,7 +75,7 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
     composition: corr        # sub | mult | corr
     dropout: 0.1
   train_pairs: null          # train on the first N pairs of data/qa/train.json (null: all)
-  epochs: 4                  # paper: up to 100
+  epochs: 3                  # paper: up to 100 (4 here until the one-hour budget: 5 min an epoch on 2 cores)
   batch_size: 16             # paper: 1
   lr: 0.002                  # paper: 1e-4 (batch 1)
   weight_decay: 0.01         # AdamW
@@ -107,6 +107,11 @@ comparison:                  # the paper's Table 2 on our data (stages baseline@
     no_relation: {ablation: no_relation}
     no_entity: {ablation: no_entity}
     softmax: {projector_activation: softmax}
+
+scoring:                     # how evaluate, baseline@* and ablate@* answer their question sets
+  batch_size: 32             # questions answered together (same answers as one at a time, up to float rounding)
+  timed_questions: 100       # per set, questions spread over it answered one at a time (batch 1) for
+                             # seconds_per_question (DESIGN.md's inference time); null: time every question
 
 scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> YOLO segmentation dataset
   products: [HTRV16M_B0A]   # a scene holds one product's graspable objects, filled up from its family (null: every product)

@@ -1,10 +1,14 @@
-"""Answering questions with a trained model, one at a time (batch 1), and scoring QA sets.
+"""Answering questions with a trained model and scoring QA sets.
 
-:class:`QAEngine` wraps a :class:`GraphQAModel` and its :class:`QAInputs`. ``answer`` times
-everything a user waits for once the model is loaded: linking, token choice, graph
-encoding, the backbone and decoding. Names a graph has that the token dictionary lacks are
-embedded by the text encoder first (``prepare``), outside the timed part, as a new product's
-graph would be once when it is loaded.
+:class:`QAEngine` wraps a :class:`GraphQAModel` and its :class:`QAInputs`. ``answer`` answers
+one question (batch 1) and times everything a user waits for once the model is loaded:
+linking, token choice, graph encoding, the backbone and decoding. ``answer_batch`` gives the
+same answers for many questions at once (up to float rounding in the padded backbone), untimed.
+Names a graph has that the token dictionary lacks are embedded by the text encoder first
+(``prepare``), outside the timed part, as a new product's graph would be once when it is loaded.
+
+:func:`score_records` answers a whole set in batches and times a spread sample of it at
+batch 1 (DESIGN.md's inference time: wall clock a question, model loaded, batch 1).
 """
 
 from __future__ import annotations
@@ -12,7 +16,8 @@ from __future__ import annotations
 import time
 from collections import defaultdict
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Protocol
 
 import torch
 
@@ -32,7 +37,7 @@ class Answer:
     prediction: str
     entities: list[str]      # the answer's graph entities (pointer / constrained generation)
     context_length: int
-    seconds: float
+    seconds: float | None    # wall clock at batch 1; None when answered in a batch
 
 
 class QAEngine:
@@ -59,6 +64,23 @@ class QAEngine:
         entities, prediction = self._decode(example, graph)
         return Answer(prediction, entities, example.context_length, time.perf_counter() - start)
 
+    @torch.no_grad()
+    def answer_batch(self, questions: list[tuple[KnowledgeGraph, str]]) -> list[Answer]:
+        """The answers of :meth:`answer` for many (graph, question) pairs in one padded batch
+        (pointer decoder; a generating model answers them one at a time), untimed."""
+        model = self.model
+        if model.pointer is None:
+            return [replace(self.answer(g, q), seconds=None) for g, q in questions]
+        examples = [self.inputs.example(g, q) for g, q in questions]
+        graphs = {g.graph_id: g for g, _ in questions}
+        batch = self.inputs.collate(examples, graphs, "pointer", with_targets=False).to(model.device)
+        keys, mask, query = model.pointer_inputs(batch, model.encode(batch))
+        answers = []
+        for example, picks in zip(examples, model.pointer.decode(keys, mask, query)):
+            entities = [example.tokens[i] for i in picks]
+            answers.append(Answer(SEPARATOR.join(entities), entities, example.context_length, None))
+        return answers
+
     def _decode(self, example: Example, graph: KnowledgeGraph) -> tuple[list[str], str]:
         model = self.model
         batch = self.inputs.collate([example], {graph.graph_id: graph}, model.config.decoder,
@@ -74,26 +96,63 @@ class QAEngine:
         return entities, prediction
 
 
-def score_records(engine: QAEngine, records: list[dict], graphs: Mapping[str, KnowledgeGraph],
-                  log: Callable[[str], None] = lambda s: None) -> tuple[list[dict], dict]:
+class Answerer(Protocol):
+    """What :func:`score_records` needs of an engine (:class:`QAEngine`, a text baseline's)."""
+
+    def prepare(self, graph: KnowledgeGraph) -> None: ...
+
+    def answer(self, graph: KnowledgeGraph, question: str) -> Answer: ...
+
+    def answer_batch(self, questions: list[tuple[KnowledgeGraph, str]]) -> list[Answer]: ...
+
+
+def timed_indices(count: int, timed: int | None) -> list[int]:
+    """``timed`` record indices spread evenly over ``count`` records (all when ``timed`` is
+    None or not smaller): the questions whose batch-1 latency is measured."""
+    if timed is None or timed >= count:
+        return list(range(count))
+    return sorted({i * count // timed for i in range(timed)})
+
+
+def score_records(engine: Answerer, records: list[dict], graphs: Mapping[str, KnowledgeGraph],
+                  log: Callable[[str], None] = lambda s: None, batch_size: int = 1,
+                  timed_questions: int | None = None) -> tuple[list[dict], dict]:
     """Answer every record (``input``, ``output``, ``graph_id``, optional ``kind``/``category``).
 
-    Returns the predictions (``input``, ``prediction``, ``output``, ``seconds`` and audit
-    fields) and the metrics: single-hop Acc, multi-hop nLCS and wJaccard, mean in-context
-    length, mean seconds a question, per-category accuracy.
+    Records outside the timed sample (:func:`timed_indices`) are answered ``batch_size`` at
+    a time (grouped by graph and question length, so padding stays small), then the timed
+    ones one at a time with the model warm; their ``seconds`` make ``seconds_per_question``.
+    ``batch_size`` 1 with ``timed_questions`` None times every question.
+
+    Returns the predictions in record order (``input``, ``prediction``, ``output``,
+    ``seconds`` (None for batched ones) and audit fields) and the metrics: single-hop Acc,
+    multi-hop nLCS and wJaccard, mean in-context length, mean seconds a question,
+    per-category accuracy.
     """
     for g in {r["graph_id"] for r in records}:
         engine.prepare(graphs[g])
+    timed = set(timed_indices(len(records), timed_questions if batch_size > 1 else None))
+    answers: dict[int, Answer] = {}
+    batched = sorted((i for i in range(len(records)) if i not in timed),
+                     key=lambda i: (records[i]["graph_id"], len(records[i]["input"]), i))
+    for start in range(0, len(batched), batch_size):
+        chunk = batched[start:start + batch_size]
+        answered = engine.answer_batch([(graphs[records[i]["graph_id"]], records[i]["input"]) for i in chunk])
+        answers.update(zip(chunk, answered))
+        log(f"{len(answers)}/{len(records)} answered")
+    for i in sorted(timed):
+        answers[i] = engine.answer(graphs[records[i]["graph_id"]], records[i]["input"])
+        if len(answers) % 500 == 0:
+            log(f"{len(answers)}/{len(records)} answered")
     predictions = []
     for i, r in enumerate(records):
-        a = engine.answer(graphs[r["graph_id"]], r["input"])
+        a = answers[i]
         predictions.append({"input": r["input"], "prediction": a.prediction, "output": r["output"],
-                            "seconds": round(a.seconds, 5), "graph_id": r["graph_id"], "kind": r.get("kind"),
+                            "seconds": None if a.seconds is None else round(a.seconds, 5),
+                            "graph_id": r["graph_id"], "kind": r.get("kind"),
                             "category": r.get("category"), "level": r.get("level"),
                             "context_length": a.context_length,
                             "correct": accuracy(a.prediction, r["output"])})
-        if (i + 1) % 500 == 0:
-            log(f"{i + 1}/{len(records)} answered")
     return predictions, summarise(predictions)
 
 
@@ -114,6 +173,7 @@ def _metrics(predictions: list[dict]) -> dict:
     for p in predictions:
         by_category[p.get("category") or "unknown"].append(accuracy(p["prediction"], p["output"]))
     mean = lambda xs: round(sum(xs) / len(xs), 4) if xs else None  # noqa: E731
+    timed = [p["seconds"] for p in predictions if p.get("seconds") is not None]   # batch-1 latencies
     return {
         "questions": len(predictions), "single_hop": len(single), "multi_hop": len(multi),
         "accuracy": mean([float(accuracy(p["prediction"], p["output"])) for p in single]),
@@ -121,6 +181,7 @@ def _metrics(predictions: list[dict]) -> dict:
         "wjaccard": mean([weighted_jaccard(p["prediction"], p["output"]) for p in multi]),
         "multi_hop_exact": mean([float(accuracy(p["prediction"], p["output"])) for p in multi]),
         "context_tokens": mean([p["context_length"] for p in predictions]),
-        "seconds_per_question": round(sum(p["seconds"] for p in predictions) / max(1, len(predictions)), 5),
+        "seconds_per_question": round(sum(timed) / max(1, len(timed)), 5),
+        "timed_questions": len(timed),
         "accuracy_by_category": {c: mean([float(x) for x in v]) for c, v in sorted(by_category.items())},
     }

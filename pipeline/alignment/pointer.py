@@ -37,9 +37,11 @@ class PointerDecoder(nn.Module):
         self.max_steps = max_steps
         self.scale = 1 / math.sqrt(hidden)
 
-    def _logits(self, state: Tensor, keys: Tensor, allowed: Tensor) -> Tensor:
+    def _logits(self, state: Tensor, projected_keys: Tensor, allowed: Tensor) -> Tensor:
+        """Choice logits [B, M + 1] from the state [B, H] and ``W_k k`` [B, M, H] (projected
+        once per question: the keys do not change between steps)."""
         q = self.w_q(state)                                                # [B, H]
-        cand = torch.einsum("bh,bmh->bm", q, self.w_k(keys)) * self.scale  # [B, M]
+        cand = torch.einsum("bh,bmh->bm", q, projected_keys) * self.scale  # [B, M]
         cand = cand.masked_fill(~allowed, float("-inf"))   # not a choice at all (the loss skips -inf)
         stop = (q @ self.stop).unsqueeze(-1) * self.scale                  # [B, 1]
         return torch.cat([cand, stop], dim=-1)                             # [B, M + 1]
@@ -51,10 +53,11 @@ class PointerDecoder(nn.Module):
         """
         batch, m, _ = keys.shape
         state = torch.tanh(self.w_init(query))
+        projected = self.w_k(keys)                                         # [B, M, H]
         allowed = mask.clone()
         out = []
         for t in range(targets.shape[1]):
-            out.append(self._logits(state, keys, allowed))
+            out.append(self._logits(state, projected, allowed))
             gold = targets[:, t]
             picked = (gold >= 0) & (gold < m)
             index = gold.clamp(0, m - 1)
@@ -69,11 +72,12 @@ class PointerDecoder(nn.Module):
         """Greedy decoding: candidate indices per example, in order, until stop."""
         batch, m, _ = keys.shape
         state = torch.tanh(self.w_init(query))
+        projected = self.w_k(keys)                                   # [B, M, H]
         allowed = mask.clone()
         done = torch.zeros(batch, dtype=torch.bool, device=keys.device)
         answers: list[list[int]] = [[] for _ in range(batch)]
         for _ in range(max_steps or self.max_steps):
-            choice = self._logits(state, keys, allowed).argmax(-1)   # stop is always finite
+            choice = self._logits(state, projected, allowed).argmax(-1)   # stop is always finite
             stop = choice == m
             for b in range(batch):
                 if not done[b] and not stop[b]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import torch
@@ -154,3 +154,22 @@ class TextQAEngine:
             prediction, entities = greedy_generate(model, prompt, model.backbone.tokenizer, self.max_answer_tokens,
                                                    example.candidates if self.constrain else None)
         return Answer(prediction, entities, example.context_length, time.perf_counter() - start)
+
+    @torch.no_grad()
+    def answer_batch(self, questions: list[tuple[KnowledgeGraph, str]]) -> list[Answer]:
+        """The answers of :meth:`answer` for many (graph, question) pairs in one padded batch
+        (pointer decoder; a generating model answers them one at a time), untimed."""
+        model = self.model
+        if model.pointer is None:
+            return [replace(self.answer(g, q), seconds=None) for g, q in questions]
+        examples = [self.inputs.example(g, q) for g, q in questions]
+        answers = [Answer("", [], e.context_length, None) for e in examples]   # nothing mentioned: nothing to point at
+        pointed = [b for b, e in enumerate(examples) if e.candidates]
+        if pointed:
+            batch = self.inputs.collate([examples[b] for b in pointed], {}, "pointer",
+                                        with_targets=False).to(model.device)
+            inputs, hidden, _ = model.encode(batch)
+            for b, picks in zip(pointed, model.pointer.decode(*model.pointer_inputs(batch, inputs, hidden))):
+                entities = [examples[b].candidates[i] for i in picks]
+                answers[b] = Answer(SEPARATOR.join(entities), entities, examples[b].context_length, None)
+        return answers
