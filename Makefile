@@ -2,20 +2,39 @@
 export DVC_NO_ANALYTICS := 1
 export PATH := $(CURDIR)/.venv/bin:$(PATH)
 VENV := .venv/bin
+PYTEST := $(VENV)/python -m pytest -q
 
-.PHONY: setup repro test test-fast bench
+.PHONY: setup help repro restore test test-fast test-sim test-e2e lint bench
 
-setup:
+setup:  ## system packages, .venv and pip packages (idempotent; the targets below but help run it first)
 	bash scripts/setup.sh
 
-repro: setup  ## run the whole pipeline, default profile
-	$(VENV)/dvc repro
+help:  ## list the targets
+	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/^([a-zA-Z0-9_-]+):.*## /\1\t/' | expand -t 12
 
-test: setup   ## the whole test suite, slow end-to-end tests included (what CI runs)
-	$(VENV)/python -m pytest -q
+repro: setup  ## run the whole pipeline, default profile (one Prefect server for every stage)
+	bash scripts/with_prefect_server.sh $(VENV)/dvc repro
 
-test-fast: setup  ## skip the slow end-to-end tests
-	$(VENV)/python -m pytest -q -m "not slow"
+restore: setup  ## after an interrupted stage: the last committed outputs back (git-tracked metrics, then DVC's cache)
+	git checkout HEAD -- $$(git ls-files reports)
+	$(VENV)/dvc checkout --force
+
+test: setup  ## the whole test suite, all three tiers: unit, sim and e2e (what CI runs)
+	$(PYTEST)
+
+# one torch thread: the unit tier's tensors are tiny, and two threads on two busy cores spin
+# (a test can take 20x longer while other work runs on the machine)
+test-fast: setup  ## the unit tier only (no sim, no e2e; under 3 minutes on 2 cores)
+	OMP_NUM_THREADS=1 $(PYTEST) -m "not sim and not e2e"
+
+test-sim: setup  ## the sim tier: SAPIEN, ManiSkill/mplib, YOLO, gloo/torchrun, Dask, CLI subprocesses
+	$(PYTEST) -m sim
+
+test-e2e: setup  ## the e2e tier: `dvc repro` of whole stages in a scratch repository (minutes)
+	$(PYTEST) -m e2e
+
+lint: setup  ## ruff check (pyproject.toml [tool.ruff])
+	$(VENV)/ruff check .
 
 bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); scene synthesis (>= 2 images/s); grasp episode speed
 	$(VENV)/python benchmarks/stage_times.py --profile paper --stages ingest split qa
