@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ipaddress
 import socket
 
 import cv2
@@ -48,7 +49,9 @@ def _params(weights):
 
 @pytest.fixture
 def no_network(monkeypatch):
-    """Every socket connection and name lookup fails, and is recorded."""
+    """Every name lookup and every connection off this machine fails, and is recorded.
+    Loopback stays open: a Prefect client of an earlier test may still be flushing to its
+    (stopped) local server, which is not network access."""
     attempts = []
 
     def refuse(*args, **kwargs):
@@ -56,7 +59,7 @@ def no_network(monkeypatch):
         raise OSError("network unreachable (test)")
 
     def refuse_connect(self, address):
-        if self.family in (socket.AF_INET, socket.AF_INET6):
+        if self.family in (socket.AF_INET, socket.AF_INET6) and not ipaddress.ip_address(address[0]).is_loopback:
             attempts.append(address)
             raise OSError("network unreachable (test)")
         return real_connect(self, address)
