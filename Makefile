@@ -16,7 +16,7 @@ repro: setup  ## run the whole pipeline, default profile (one Prefect server for
 	bash scripts/with_prefect_server.sh $(VENV)/dvc repro
 
 restore: setup  ## after an interrupted stage: the last committed outputs back (git-tracked metrics, then DVC's cache)
-	git checkout HEAD -- $$(git ls-files reports)
+	git checkout HEAD -- dvc.lock $$(git ls-files reports)
 	$(VENV)/dvc checkout --force
 
 test: setup  ## the whole test suite, all three tiers: unit, sim and e2e (what CI runs)

@@ -285,6 +285,7 @@ stages:
       - data/random_graphs
     params:
       - align.device
+      - scoring
       - parallel.task_runner
       - parallel.dask_address
       - parallel.dask_workers
@@ -370,6 +371,8 @@ stages:
         - comparison.random_questions
         - comparison.retrieval_tokens
         - comparison.lora
+        - scoring
+        - ingest.documents_dir
       outs:
         - reports/comparison/baselines/${item}
       metrics:
@@ -423,6 +426,7 @@ stages:
         - comparison.test_questions
         - comparison.random_questions
         - comparison.ablations.${key}
+        - scoring
       outs:
         - reports/comparison/ablations/${key}
       metrics:
@@ -489,6 +493,7 @@ stages:
     params:
       - seed
       - align.backbone
+      - align.device
       - align.decoder
       - align.epochs
       - comparison.test_questions

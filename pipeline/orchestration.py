@@ -37,7 +37,7 @@ from prefect.utilities.annotations import quote  # noqa: E402
 
 from pipeline.errors import AssemMateError  # noqa: E402
 
-__all__ = ["stage_flow", "stage_task", "results", "run_inline", "quote", "get_run_logger", "run_stage"]
+__all__ = ["stage_flow", "stage_task", "results", "quote", "get_run_logger", "run_stage"]
 
 
 class _Outcome:
@@ -97,12 +97,6 @@ def results(futures: Iterable[Any], what: str | None = None) -> list[Any]:
     return [_unwrap(f.result()) for f in futures]
 
 
-def run_inline(task_fn: Any, *args: Any, **kwargs: Any) -> Any:
-    """Run a :func:`stage_task` in the calling thread (a tracked task run, no worker thread)
-    and return its value, re-raising its project error. For work that times itself."""
-    return _unwrap(task_fn(*args, **kwargs))
-
-
 def stage_flow(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``@flow(name=...)`` whose project errors are re-raised after the flow, untraced."""
     def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -125,5 +119,6 @@ def run_stage(main: Callable[[], None]) -> None:
         print(f"error: {e}", file=sys.stderr)
         raise SystemExit(1) from None
     except KeyboardInterrupt:
-        print("interrupted: no output was written", file=sys.stderr)
+        print("interrupted: this stage wrote none of its outputs (DVC removed the previous ones before it ran; "
+              "`make restore` brings back the last committed run)", file=sys.stderr)
         raise SystemExit(130) from None

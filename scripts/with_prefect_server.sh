@@ -17,7 +17,12 @@ mkdir -p "$PREFECT_HOME"
 port=$("$PY" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 .venv/bin/prefect server start --host 127.0.0.1 --port "$port" --no-services > "$PREFECT_HOME/server.log" 2>&1 &
 server=$!
-trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true' EXIT
+stop_server() {
+  kill "$server" 2>/dev/null || return 0
+  for _ in $(seq 20); do kill -0 "$server" 2>/dev/null || return 0; sleep 0.5; done
+  kill -9 "$server" 2>/dev/null || true
+}
+trap stop_server EXIT
 if ! "$PY" - "$port" "$server" <<'PYEOF'
 import os, sys, time, urllib.request
 port, pid = sys.argv[1], int(sys.argv[2])

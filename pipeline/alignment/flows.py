@@ -112,7 +112,7 @@ def score_engine(name: str, engine: Answerer, records: list[dict], graphs: dict[
     logger = get_run_logger()
     predictions, metrics = score_records(engine, records, graphs, log=lambda m: logger.info("%s: %s", name, m),
                                          batch_size=scoring.batch_size, timed_questions=scoring.timed_questions)
-    logger.info("%s: accuracy %s, nLCS %s, wJaccard %s, %.1f context tokens, %.4f s a question", name,
+    logger.info("%s: accuracy %s, nLCS %s, wJaccard %s, %.1f context tokens, %s s a question", name,
                 metrics["accuracy"], metrics["nlcs"], metrics["wjaccard"], metrics["context_tokens"],
                 metrics["seconds_per_question"])
     return predictions, metrics

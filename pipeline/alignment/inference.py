@@ -139,7 +139,8 @@ def score_records(engine: Answerer, records: list[dict], graphs: Mapping[str, Kn
         chunk = batched[start:start + batch_size]
         answered = engine.answer_batch([(graphs[records[i]["graph_id"]], records[i]["input"]) for i in chunk])
         answers.update(zip(chunk, answered))
-        log(f"{len(answers)}/{len(records)} answered")
+        if len(answers) // 500 > (len(answers) - len(chunk)) // 500:
+            log(f"{len(answers)}/{len(records)} answered")
     for i in sorted(timed):
         answers[i] = engine.answer(graphs[records[i]["graph_id"]], records[i]["input"])
         if len(answers) % 500 == 0:
@@ -181,7 +182,7 @@ def _metrics(predictions: list[dict]) -> dict:
         "wjaccard": mean([weighted_jaccard(p["prediction"], p["output"]) for p in multi]),
         "multi_hop_exact": mean([float(accuracy(p["prediction"], p["output"])) for p in multi]),
         "context_tokens": mean([p["context_length"] for p in predictions]),
-        "seconds_per_question": round(sum(timed) / max(1, len(timed)), 5),
+        "seconds_per_question": round(sum(timed) / len(timed), 5) if timed else None,
         "timed_questions": len(timed),
         "accuracy_by_category": {c: mean([float(x) for x in v]) for c, v in sorted(by_category.items())},
     }

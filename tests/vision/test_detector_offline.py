@@ -47,6 +47,13 @@ def _params(weights):
                           close_mosaic=0, device="cpu")
 
 
+def _loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:            # a host name: a lookup would be network access
+        return False
+
+
 @pytest.fixture
 def no_network(monkeypatch):
     """Every name lookup and every connection off this machine fails, and is recorded.
@@ -59,7 +66,7 @@ def no_network(monkeypatch):
         raise OSError("network unreachable (test)")
 
     def refuse_connect(self, address):
-        if self.family in (socket.AF_INET, socket.AF_INET6) and not ipaddress.ip_address(address[0]).is_loopback:
+        if self.family in (socket.AF_INET, socket.AF_INET6) and not _loopback(address[0]):
             attempts.append(address)
             raise OSError("network unreachable (test)")
         return real_connect(self, address)
