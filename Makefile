@@ -40,5 +40,6 @@ bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder sta
 	$(VENV)/python benchmarks/stage_times.py --profile paper --stages ingest split qa
 	$(VENV)/python benchmarks/stage_times.py --profile none --stages text_encoder graph_encoder
 	$(VENV)/python benchmarks/qa_latency.py
+	$(VENV)/python benchmarks/scoring_throughput.py
 	$(VENV)/python benchmarks/scene_throughput.py
 	$(VENV)/python benchmarks/grasp_episodes.py
