@@ -1,0 +1,83 @@
+"""Benchmark: where an align training step spends its time, on this machine.
+
+Builds the default-profile model (untrained) and times the parts of N training batches of
+data/qa/train.json: collation, graph tokens (GCN + projectors), prompt assembly, the frozen
+backbone's forward pass, the pointer, the loss, the backward pass and the optimiser step.
+
+    .venv/bin/python benchmarks/align_profile.py [-n 20] [--threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import time
+
+import torch
+from torch.nn.utils.rnn import pad_sequence
+
+from pipeline.alignment.checkpoint import build_qa_model
+from pipeline.alignment.flows import graphs_by_id, read_records
+from pipeline.alignment.loss import alignment_loss
+from pipeline.alignment.model import Encoded
+from pipeline.alignment.training import length_bucketed_batches
+from pipeline.encoders.store import load_vectors
+from pipeline.encoders.vocabulary import Dictionary
+from pipeline.params import load_params
+
+GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
+SEMANTIC = "data/embeddings/semantic"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("-n", type=int, default=20, help="batches to time")
+    parser.add_argument("--threads", type=int, default=torch.get_num_threads())
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    p = load_params().align
+    dictionary = Dictionary.load(f"{SEMANTIC}/dictionary.json")
+    _, semantic, _ = load_vectors(f"{SEMANTIC}/vectors.safetensors")
+    graphs = graphs_by_id(GRAPH_DIRS)
+    torch.manual_seed(0)
+    model, inputs = build_qa_model(p, dictionary, semantic, "models/graph_encoder")
+    examples = [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"])
+                for r in read_records("data/qa/train.json")[:2000]]
+    examples = [e for e in examples if e.targets is not None]
+    batches = length_bucketed_batches(examples, p.batch_size, random.Random(0))[:args.n]
+    optimizer = torch.optim.AdamW([q for q in model.parameters() if q.requires_grad], lr=p.lr)
+    parts = dict.fromkeys(["collate", "graph tokens", "prompt", "backbone", "pointer", "loss", "backward", "step"], 0.0)
+    model.train()
+    for indices in batches:
+        marks = [time.perf_counter()]
+        batch = inputs.collate([examples[j] for j in indices], graphs, "pointer")
+        marks.append(time.perf_counter())
+        graph = list(model.graph_token_embeddings(batch).split(batch.token_counts))
+        marks.append(time.perf_counter())
+        sequences, prompt_end = model.prompt_sequences(batch, False, graph)
+        lengths = torch.tensor([s.shape[0] for s in sequences])
+        embeds = pad_sequence(sequences, batch_first=True)                              # [B, L, H]
+        mask = (torch.arange(embeds.shape[1])[None] < lengths[:, None]).long()
+        marks.append(time.perf_counter())
+        out = model.backbone(embeds, mask)
+        marks.append(time.perf_counter())
+        keys, allowed, query = model.pointer_inputs(batch, Encoded(embeds, out.hidden, out.logits, prompt_end, graph))
+        logits = model.pointer(keys, allowed, query, batch.pointer_targets)
+        marks.append(time.perf_counter())
+        loss = alignment_loss(logits, batch.pointer_targets, p.penalty_lambda, p.penalty_k, p.penalty_max_ratio)
+        marks.append(time.perf_counter())
+        optimizer.zero_grad(set_to_none=True)
+        loss.total.backward()
+        marks.append(time.perf_counter())
+        optimizer.step()
+        marks.append(time.perf_counter())
+        for name, start, end in zip(parts, marks, marks[1:]):
+            parts[name] += end - start
+    total = sum(parts.values())
+    print(f"{len(batches)} batches of {p.batch_size}, {args.threads} thread(s): {total / len(batches):.3f} s a batch")
+    print(", ".join(f"{name} {100 * t / total:.0f} %" for name, t in parts.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
