@@ -1,6 +1,7 @@
 # The AssemMate pipeline. Each stage is a thin script in stages/ (logic in pipeline/);
-# knobs are in params.yaml. `dvc repro` reruns only what changed; `dvc metrics show`
-# prints the stage summaries in reports/.
+# knobs are in params.yaml, and so is every data path (its `paths:` section, used here as
+# ${paths.KEY}; never listed under a stage's params: the interpolated stage changes with it).
+# `dvc repro` reruns only what changed; `dvc metrics show` prints the stage summaries in reports/.
 stages:
   ingest:
     cmd: python stages/ingest.py
@@ -20,15 +21,15 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
-      - data/documents
+      - ${ingest.documents_dir}
     params:
       - ingest
     outs:
-      - data/graphs
-      - data/triples.parquet
-      - data/products.json
+      - ${paths.graphs}
+      - ${paths.triples}
+      - ${paths.products}
     metrics:
-      - reports/ingest.json:
+      - ${paths.ingest_report}:
           cache: false
 
   split:
@@ -56,16 +57,16 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
-      - data/graphs
+      - ${paths.graphs}
     params:
       - seed
       - split
     outs:
-      - data/subgraphs
-      - data/random_graphs
-      - data/splits.json
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
+      - ${paths.splits}
     metrics:
-      - reports/split.json:
+      - ${paths.split_report}:
           cache: false
 
   qa:
@@ -97,17 +98,17 @@ stages:
       - pipeline/qa/paraphrase.py
       - pipeline/qa/synthesis.py
       - pipeline/qa/templates.py
-      - data/graphs
-      - data/subgraphs
-      - data/random_graphs
-      - data/splits.json
+      - ${paths.graphs}
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
+      - ${paths.splits}
     params:
       - seed
       - qa
     outs:
-      - data/qa
+      - ${paths.qa}
     metrics:
-      - reports/qa.json:
+      - ${paths.qa_report}:
           cache: false
 
   text_encoder:
@@ -137,16 +138,16 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
-      - data/graphs
-      - data/subgraphs
-      - data/random_graphs
+      - ${paths.graphs}
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
     params:
       - seed
       - text_encoder
     outs:
-      - data/embeddings/semantic
+      - ${paths.semantic}
     metrics:
-      - reports/text_encoder.json:
+      - ${paths.text_encoder_report}:
           cache: false
 
   graph_encoder:
@@ -177,22 +178,22 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
-      - data/graphs
-      - data/subgraphs
-      - data/random_graphs
-      - data/splits.json
-      - data/embeddings/semantic
+      - ${paths.graphs}
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
+      - ${paths.splits}
+      - ${paths.semantic}
     params:
       - seed
       - graph_encoder
     outs:
-      - models/graph_encoder
-      - data/embeddings/structural
+      - ${paths.graph_encoder}
+      - ${paths.structural}
     metrics:
-      - reports/graph_encoder.json:
+      - ${paths.graph_encoder_report}:
           cache: false
     plots:
-      - reports/graph_encoder_loss.csv:
+      - ${paths.graph_encoder_loss}:
           x: epoch
           cache: false
 
@@ -226,24 +227,24 @@ stages:
       - pipeline/qa/__init__.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
-      - data/qa/train.json
-      - data/graphs
-      - data/subgraphs
-      - data/random_graphs
-      - data/embeddings/semantic
-      - models/graph_encoder
+      - ${paths.qa}/train.json
+      - ${paths.graphs}
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
+      - ${paths.semantic}
+      - ${paths.graph_encoder}
     params:
       - seed
       - align
       - text_encoder
       - parallel.align_processes
     outs:
-      - models/qa
+      - ${paths.qa_model}
     metrics:
-      - reports/align.json:
+      - ${paths.align_report}:
           cache: false
     plots:
-      - reports/align_curve.csv:
+      - ${paths.align_curve}:
           x: epoch
           y: loss
           cache: false
@@ -278,11 +279,11 @@ stages:
       - pipeline/qa/__init__.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
-      - models/qa
-      - data/qa/test.json
-      - data/qa/random.json
-      - data/graphs
-      - data/random_graphs
+      - ${paths.qa_model}
+      - ${paths.qa}/test.json
+      - ${paths.qa}/random.json
+      - ${paths.graphs}
+      - ${paths.random_graphs}
     params:
       - align.device
       - scoring
@@ -290,9 +291,9 @@ stages:
       - parallel.dask_address
       - parallel.dask_workers
     outs:
-      - reports/predictions
+      - ${paths.predictions}
     metrics:
-      - reports/qa_metrics.json:
+      - ${paths.qa_metrics}:
           cache: false
 
   # The paper's comparison (reports/comparison.md): text-knowledge baselines and ablations of
@@ -316,12 +317,12 @@ stages:
       - pipeline/params
       - pipeline/qa/__init__.py
       - pipeline/qa/sampling.py
-      - data/qa/train.json
+      - ${paths.qa}/train.json
     params:
       - seed
       - comparison.train_pairs
     outs:
-      - data/comparison/train.json
+      - ${paths.comparison_train}
 
   baseline:
     foreach: [text_triple, text_triple_lora, document, document_lora]
@@ -356,13 +357,13 @@ stages:
         - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
-        - data/documents
-        - data/comparison/train.json
-        - data/qa/test.json
-        - data/qa/random.json
-        - data/graphs
-        - data/subgraphs
-        - data/random_graphs
+        - ${ingest.documents_dir}
+        - ${paths.comparison_train}
+        - ${paths.qa}/test.json
+        - ${paths.qa}/random.json
+        - ${paths.graphs}
+        - ${paths.subgraphs}
+        - ${paths.random_graphs}
       params:
         - seed
         - align
@@ -374,9 +375,9 @@ stages:
         - scoring
         - ingest.documents_dir
       outs:
-        - reports/comparison/baselines/${item}
+        - ${paths.baselines}/${item}
       metrics:
-        - reports/comparison/baselines/${item}.json:
+        - ${paths.baselines}/${item}.json:
             cache: false
 
   ablate:
@@ -411,14 +412,14 @@ stages:
         - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
-        - data/comparison/train.json
-        - data/qa/test.json
-        - data/qa/random.json
-        - data/graphs
-        - data/subgraphs
-        - data/random_graphs
-        - data/embeddings/semantic
-        - models/graph_encoder
+        - ${paths.comparison_train}
+        - ${paths.qa}/test.json
+        - ${paths.qa}/random.json
+        - ${paths.graphs}
+        - ${paths.subgraphs}
+        - ${paths.random_graphs}
+        - ${paths.semantic}
+        - ${paths.graph_encoder}
       params:
         - seed
         - align
@@ -428,9 +429,9 @@ stages:
         - comparison.ablations.${key}
         - scoring
       outs:
-        - reports/comparison/ablations/${key}
+        - ${paths.ablations}/${key}
       metrics:
-        - reports/comparison/ablations/${key}.json:
+        - ${paths.ablations}/${key}.json:
             cache: false
 
   compare:
@@ -477,19 +478,19 @@ stages:
       - pipeline/reporting/comparison.py
       - pipeline/reporting/plots.py
       - pipeline/reporting/provenance.py
-      - data/qa/test.json
-      - data/qa/random.json
-      - reports/align.json
-      - reports/predictions
-      - reports/comparison/baselines/text_triple.json
-      - reports/comparison/baselines/text_triple_lora.json
-      - reports/comparison/baselines/document.json
-      - reports/comparison/baselines/document_lora.json
-      - reports/comparison/ablations/full.json
-      - reports/comparison/ablations/no_gcn.json
-      - reports/comparison/ablations/no_relation.json
-      - reports/comparison/ablations/no_entity.json
-      - reports/comparison/ablations/softmax.json    # one line a key of comparison.ablations
+      - ${paths.qa}/test.json
+      - ${paths.qa}/random.json
+      - ${paths.align_report}
+      - ${paths.predictions}
+      - ${paths.baselines}/text_triple.json
+      - ${paths.baselines}/text_triple_lora.json
+      - ${paths.baselines}/document.json
+      - ${paths.baselines}/document_lora.json
+      - ${paths.ablations}/full.json
+      - ${paths.ablations}/no_gcn.json
+      - ${paths.ablations}/no_relation.json
+      - ${paths.ablations}/no_entity.json
+      - ${paths.ablations}/softmax.json    # one line a key of comparison.ablations
     params:
       - seed
       - align.backbone
@@ -500,15 +501,15 @@ stages:
       - comparison.random_questions
       - comparison.ablations
     outs:
-      - reports/comparison.md:
+      - ${paths.comparison_markdown}:
           cache: false
     metrics:
-      - reports/comparison.json:
+      - ${paths.comparison_report}:
           cache: false
     plots:
-      - reports/comparison/plots/scores.png:
+      - ${paths.comparison_plots}/scores.png:
           cache: false
-      - reports/comparison/plots/latency.png:
+      - ${paths.comparison_plots}/latency.png:
           cache: false
 
   # The vision half: procedural object models, SAPIEN stacked scenes, YOLO11-seg detector.
@@ -538,11 +539,11 @@ stages:
       - pipeline/vision/objects.py
       - pipeline/vision/primitives.py
       - pipeline/vision/shapes.py
-      - data/graphs
+      - ${paths.graphs}
     outs:
-      - data/objects
+      - ${paths.objects}
     metrics:
-      - reports/objects.json:
+      - ${paths.objects_report}:
           cache: false
 
   scenes:
@@ -554,7 +555,7 @@ stages:
       - pipeline/alignment/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
-      - pipeline/distributed/task_runners.py
+      - pipeline/distributed/fan_out.py
       - pipeline/encoders/__init__.py
       - pipeline/encoders/choices.py
       - pipeline/errors.py
@@ -578,7 +579,7 @@ stages:
       - pipeline/vision/scene_flow.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
-      - data/objects
+      - ${paths.objects}
     params:
       - seed
       - scenes
@@ -586,11 +587,11 @@ stages:
       - parallel.dask_address
       - parallel.dask_workers
     outs:
-      - data/scenes
-      - reports/scenes:
+      - ${paths.scenes}
+      - ${paths.scene_examples}:
           cache: false
     metrics:
-      - reports/scenes.json:
+      - ${paths.scenes_report}:
           cache: false
 
   detector:
@@ -615,20 +616,20 @@ stages:
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
       - pipeline/vision/offline.py
-      - data/scenes
+      - ${paths.scenes}
     params:
       - seed
       - detector
       - scenes.enhanced_examples
     outs:
-      - models/detector
-      - reports/detector:
+      - ${paths.detector}
+      - ${paths.detector_examples}:
           cache: false
     metrics:
-      - reports/detector.json:
+      - ${paths.detector_report}:
           cache: false
     plots:
-      - reports/detector_curve.csv:     # every column (losses, box and mask mAP) by epoch
+      - ${paths.detector_curve}:     # every column (losses, box and mask mAP) by epoch
           cache: false
           x: epoch
 
@@ -641,7 +642,7 @@ stages:
       - pipeline/alignment/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
-      - pipeline/distributed/task_runners.py
+      - pipeline/distributed/fan_out.py
       - pipeline/encoders/__init__.py
       - pipeline/encoders/choices.py
       - pipeline/errors.py
@@ -662,10 +663,10 @@ stages:
       - pipeline/vision/scene.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
-      - data/objects
-      - data/scenes
-      - models/detector
-      - reports/predictions/test.json
+      - ${paths.objects}
+      - ${paths.scenes}
+      - ${paths.detector}
+      - ${paths.predictions}/test.json
     params:
       - seed
       - grasp
@@ -679,10 +680,10 @@ stages:
       - scenes.support_normal_deg
       - scenes.colour_jitter
     outs:
-      - reports/grasp:
+      - ${paths.grasp_episodes}:
           cache: false
     metrics:
-      - reports/grasp_metrics.json:
+      - ${paths.grasp_metrics}:
           cache: false
 
   # One page for the whole run (reports/index.html, self-contained) and its Markdown twin.
@@ -710,27 +711,27 @@ stages:
       - pipeline/reporting/report_flow.py
       - pipeline/reporting/run_record.py
       - pipeline/reporting/run_report.py
-      - reports/align.json
-      - reports/align_curve.csv
-      - reports/graph_encoder_loss.csv
-      - reports/qa_metrics.json
-      - reports/predictions/test.json
-      - reports/comparison.md
-      - reports/comparison/plots/scores.png
-      - reports/comparison/plots/latency.png
-      - reports/scenes.json
-      - reports/scenes
-      - reports/detector.json
-      - reports/detector_curve.csv
-      - reports/detector
-      - reports/grasp_metrics.json
-      - reports/grasp
+      - ${paths.align_report}
+      - ${paths.align_curve}
+      - ${paths.graph_encoder_loss}
+      - ${paths.qa_metrics}
+      - ${paths.predictions}/test.json
+      - ${paths.comparison_markdown}
+      - ${paths.comparison_plots}/scores.png
+      - ${paths.comparison_plots}/latency.png
+      - ${paths.scenes_report}
+      - ${paths.scene_examples}
+      - ${paths.detector_report}
+      - ${paths.detector_curve}
+      - ${paths.detector_examples}
+      - ${paths.grasp_metrics}
+      - ${paths.grasp_episodes}
     params:
       - align.device
     outs:
-      - reports/README.md:
+      - ${paths.report_markdown}:
           cache: false
-      - reports/index.html:
+      - ${paths.report_html}:
           cache: false
-      - reports/plots:
+      - ${paths.report_plots}:
           cache: false

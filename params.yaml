@@ -3,6 +3,61 @@
 
 seed: 0                      # global seed: every random choice derives from it
 
+paths:                       # every file and directory a stage reads or writes: dvc.yaml uses them as
+                             # ${paths.KEY}, the stage scripts as load_params().paths (the documents: ingest.documents_dir)
+  # ingest
+  graphs: data/graphs                          # one <PRODUCT>.json knowledge graph a product
+  triples: data/triples.parquet                # every triple of every product, one row each
+  products: data/products.json                 # each product's title, document and counts
+  ingest_report: reports/ingest.json
+  # split
+  subgraphs: data/subgraphs                    # contiguous step runs cut from the training graphs
+  random_graphs: data/random_graphs            # recombined steps / operations under new product ids
+  splits: data/splits.json                     # the graph ids of each split
+  split_report: reports/split.json
+  # qa
+  qa: data/qa                                  # {train,test,random}.json
+  qa_report: reports/qa.json
+  # text_encoder
+  semantic: data/embeddings/semantic           # dictionary.json and vectors.safetensors
+  text_encoder_report: reports/text_encoder.json
+  # graph_encoder
+  graph_encoder: models/graph_encoder          # the CompGCN checkpoint
+  structural: data/embeddings/structural       # <graph_id>.safetensors
+  graph_encoder_report: reports/graph_encoder.json
+  graph_encoder_loss: reports/graph_encoder_loss.csv   # plot
+  # align
+  qa_model: models/qa                          # the trained QA model (`assemmate ask`'s default)
+  align_report: reports/align.json
+  align_curve: reports/align_curve.csv         # plot
+  # evaluate
+  predictions: reports/predictions             # {test,random}.json
+  qa_metrics: reports/qa_metrics.json
+  # the comparison: comparison_train, baseline@*, ablate@*, compare
+  comparison_train: data/comparison/train.json # the training pairs of every baseline and ablation
+  baselines: reports/comparison/baselines      # METHOD.json and METHOD/ (its predictions)
+  ablations: reports/comparison/ablations      # NAME.json and NAME/ (its predictions)
+  comparison_markdown: reports/comparison.md
+  comparison_report: reports/comparison.json
+  comparison_plots: reports/comparison/plots   # scores.png, latency.png
+  # objects, scenes, detector
+  objects: data/objects                        # meshes and catalogue.json
+  objects_report: reports/objects.json
+  scenes: data/scenes                          # scenes, annotations and yolo/ (the YOLO dataset)
+  scene_examples: reports/scenes               # example images
+  scenes_report: reports/scenes.json
+  detector: models/detector                    # YOLO11-seg weights (safetensors) and detector.json
+  detector_examples: reports/detector          # detection examples
+  detector_report: reports/detector.json
+  detector_curve: reports/detector_curve.csv   # plot
+  # grasp
+  grasp_episodes: reports/grasp                # episodes.json and frame strips
+  grasp_metrics: reports/grasp_metrics.json
+  # report
+  report_markdown: reports/README.md
+  report_html: reports/index.html
+  report_plots: reports/plots                  # `dvc plots` rendered as PNG
+
 ingest:
   documents_dir: data/documents   # one <PRODUCT>.md process sheet per product (docs/document-format.md)
 

@@ -10,29 +10,24 @@ from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
-OUT = "reports/comparison/ablations"
-
 
 def main() -> None:
     params = load_params()
-    c = params.comparison
+    c, paths = params.comparison, params.paths
     if len(sys.argv) != 2 or sys.argv[1] not in c.ablations:
         raise ConfigError(f"usage: python stages/ablate.py NAME (one of {', '.join(c.ablations)} in "
                           "comparison.ablations)")
     name = sys.argv[1]
-    # data/comparison/train.json already holds the comparison's training pairs: use them all
+    # paths.comparison_train already holds the comparison's training pairs: use them all
     p = ablation_params(params.align, c.ablations[name], None, c.epochs, name)
-    result = ablation_flow(name, "data/comparison/train.json", QA_FILES, {"test": c.test_questions,
-                                                                  "random": c.random_questions},
-                           GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p, params.scoring,
-                           params.seed)
-    with atomic_directory(f"{OUT}/{name}") as tmp:
+    result = ablation_flow(name, paths.comparison_train, paths.qa_files(),
+                           {"test": c.test_questions, "random": c.random_questions},
+                           paths.graph_dirs, paths.semantic, paths.graph_encoder, p, params.scoring, params.seed)
+    with atomic_directory(f"{paths.ablations}/{name}") as tmp:
         for set_name, predictions in result.predictions.items():
             (tmp / f"{set_name}.json").write_text(dumps_json(predictions), encoding="utf-8")
     fit = result.fit
-    atomic_write_json(f"{OUT}/{name}.json", {
+    atomic_write_json(f"{paths.ablations}/{name}.json", {
         "variant": name, "overrides": c.ablations[name], "ablation": p.ablation,
         "projector_activation": p.projector_activation, "mode": p.mode, "decoder": p.decoder,
         "backbone": p.backbone.model_path, "train_pairs": fit.examples, "epochs": p.epochs,

@@ -14,8 +14,6 @@ from pipeline.io import atomic_write_json, atomic_write_text  # noqa: E402
 from pipeline.orchestration import run_stage  # noqa: E402
 from pipeline.params import load_params  # noqa: E402
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-
 
 def main() -> None:
     params = load_params()
@@ -23,27 +21,27 @@ def main() -> None:
     if processes > 1 and not data_parallel.under_torchrun():
         data_parallel.launch(__file__, processes)
         return
-    p = params.align
+    p, paths = params.align, params.paths
     world = data_parallel.current_world()
     if data_parallel.under_torchrun():
         world, device = data_parallel.init_from_environment(p.device)
         p = p.model_copy(update={"device": device})
     try:
-        result = align_flow("data/qa/train.json", GRAPH_DIRS, "data/embeddings/semantic", "models/graph_encoder", p,
+        result = align_flow(paths.qa_file("train"), paths.graph_dirs, paths.semantic, paths.graph_encoder, p,
                             params.seed)
     finally:
         data_parallel.finish()
     if not world.is_main:
         return
     p = params.align       # as configured (a rank's cuda:N is not part of the model)
-    save_qa_model("models/qa", result.model, p, params.text_encoder, result.dictionary, result.semantic,
-                  graph_encoder_dir="models/graph_encoder", seed=params.seed)
+    save_qa_model(paths.qa_model, result.model, p, params.text_encoder, result.dictionary, result.semantic,
+                  graph_encoder_dir=paths.graph_encoder, seed=params.seed)
     rows = ["epoch,loss,ce,penalty,choice_accuracy,seconds"]
     rows += [f"{s.epoch},{s.loss:.6f},{s.ce:.6f},{s.penalty:.6f},{s.accuracy:.4f},{s.seconds:.1f}"
              for s in result.curve]
-    atomic_write_text("reports/align_curve.csv", "\n".join(rows) + "\n")
+    atomic_write_text(paths.align_curve, "\n".join(rows) + "\n")
     last = result.curve[-1]
-    atomic_write_json("reports/align.json", {
+    atomic_write_json(paths.align_report, {
         "mode": p.mode, "decoder": p.decoder, "backbone": p.backbone.model_path,
         "train_pairs": result.examples, "outside_context_budget": result.outside_budget,
         "mean_context_tokens": round(result.mean_context, 2),

@@ -12,24 +12,20 @@ from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
-OUT = "reports/comparison/baselines"
-
 
 def main() -> None:
     params = load_params()
     if len(sys.argv) != 2 or sys.argv[1] not in METHODS:
         raise ConfigError(f"usage: python stages/baseline.py METHOD (one of {', '.join(METHODS)})")
     method = sys.argv[1]
-    c = params.comparison
-    result = baseline_flow(method, "data/comparison/train.json", QA_FILES, GRAPH_DIRS, params.ingest.documents_dir,
-                           params.align, c, params.scoring, params.seed)
-    with atomic_directory(f"{OUT}/{method}") as tmp:
+    c, paths = params.comparison, params.paths
+    result = baseline_flow(method, paths.comparison_train, paths.qa_files(), paths.graph_dirs,
+                           params.ingest.documents_dir, params.align, c, params.scoring, params.seed)
+    with atomic_directory(f"{paths.baselines}/{method}") as tmp:
         for name, predictions in result.predictions.items():
             (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")
     last = result.curve[-1] if result.curve else None
-    atomic_write_json(f"{OUT}/{method}.json", {
+    atomic_write_json(f"{paths.baselines}/{method}.json", {
         "method": method, "source": result.config.source, "lora": result.config.lora,
         "decoder": result.config.decoder, "backbone": params.align.backbone.model_path,
         "context_window": result.window, "retrieval_tokens": c.retrieval_tokens,

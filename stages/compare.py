@@ -3,6 +3,7 @@ ablate@* outputs -> reports/comparison.md, reports/comparison.json and the PNG p
 reports/comparison/plots/."""
 
 import json
+import os
 from pathlib import Path
 
 from pipeline.alignment.inference import summarise
@@ -16,8 +17,7 @@ from pipeline.reporting.comparison import build_comparison, render_markdown
 from pipeline.reporting.plots import latency_vs_context, score_bars
 from pipeline.reporting.provenance import file_md5, git_revision, hardware
 
-QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
-PLOTS = {"scores": "comparison/plots/scores.png", "latency": "comparison/plots/latency.png"}   # under reports/
+PLOTS = ("scores", "latency")     # PNG files in paths.comparison_plots
 
 
 def read_json(path: str | Path):
@@ -29,29 +29,33 @@ def read_json(path: str | Path):
 
 def main() -> None:
     params = load_params()
-    c = params.comparison
+    c, paths = params.comparison, params.paths
     ours, sample = {}, []
-    for name, path in QA_FILES.items():
-        records, predictions = read_json(path), read_json(f"reports/predictions/{name}.json")
+    for name, path in paths.qa_files().items():
+        predicted = paths.prediction_file(name)
+        records, predictions = read_json(path), read_json(predicted)
         if [p["input"] for p in predictions] != [r["input"] for r in records]:
-            raise ConfigError(f"reports/predictions/{name}.json does not match {path}; rerun `dvc repro evaluate`")
+            raise ConfigError(f"{predicted} does not match {path}; rerun `dvc repro evaluate`")
         chosen = comparison_sample(records, getattr(c, f"{name}_questions"), params.seed, name)
         ours[name] = summarise([predictions[i] for i in chosen])
         multi = sum(records[i]["kind"] == "multi" for i in chosen)
         sample.append(f"{name}: {len(chosen)} of {len(records)} questions, {multi} multi-hop")
-    align_report = read_json("reports/align.json")
-    baselines = {m: read_json(f"reports/comparison/baselines/{m}.json") for m in METHODS}
-    ablations = {n: read_json(f"reports/comparison/ablations/{n}.json") for n in c.ablations}
+    align_report = read_json(paths.align_report)
+    baselines = {m: read_json(f"{paths.baselines}/{m}.json") for m in METHODS}
+    ablations = {n: read_json(f"{paths.ablations}/{n}.json") for n in c.ablations}
     provenance = {"backbone": params.align.backbone.model_path, "decoder": params.align.decoder,
                   "hardware": hardware(params.align.device), "git_revision": git_revision(),
                   # the lock as the stages before this one left it (compare's own entry follows)
                   "dvc_lock_md5": file_md5("dvc.lock"), "sample": "; ".join(sample), "seed": params.seed}
     report = build_comparison(ours, {"pairs": align_report["train_pairs"], "epochs": params.align.epochs},
                               baselines, ablations, provenance)
-    score_bars(report["methods"], f"reports/{PLOTS['scores']}")
-    latency_vs_context(report["methods"], f"reports/{PLOTS['latency']}")
-    atomic_write_text("reports/comparison.md", render_markdown(report, PLOTS))
-    atomic_write_json("reports/comparison.json", report)
+    plots = {name: f"{paths.comparison_plots}/{name}.png" for name in PLOTS}
+    score_bars(report["methods"], plots["scores"])
+    latency_vs_context(report["methods"], plots["latency"])
+    here = os.path.dirname(paths.comparison_markdown)     # the Markdown links its plots relative to itself
+    links = {name: Path(os.path.relpath(plot, here)).as_posix() for name, plot in plots.items()}
+    atomic_write_text(paths.comparison_markdown, render_markdown(report, links))
+    atomic_write_json(paths.comparison_report, report)
 
 
 if __name__ == "__main__":

@@ -14,12 +14,13 @@ from pipeline.qa.sampling import training_sample
 
 def main() -> None:
     params = load_params()
+    train = params.paths.qa_file("train")
     try:
-        records = json.loads(Path("data/qa/train.json").read_text(encoding="utf-8"))
+        records = json.loads(Path(train).read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:
-        raise ConfigError(f"data/qa/train.json: cannot read ({e}); run the qa stage") from None
+        raise ConfigError(f"{train}: cannot read ({e}); run the qa stage") from None
     chosen = training_sample(records, params.comparison.train_pairs, params.seed)
-    atomic_write_json("data/comparison/train.json", [records[i] for i in chosen])
+    atomic_write_json(params.paths.comparison_train, [records[i] for i in chosen])
 
 
 if __name__ == "__main__":

@@ -12,7 +12,6 @@ from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 from pipeline.vision.detector_flow import detector_flow, write_detection_examples
 
-DATASET = Path("data/scenes/yolo")
 RUN_DIR = ".cache/ultralytics/runs/detector"   # ultralytics' scratch run (checkpoints, csv)
 CURVE_COLUMNS = {"epoch": "epoch", "train/box_loss": "box_loss", "train/seg_loss": "seg_loss",
                  "train/cls_loss": "cls_loss", "metrics/mAP50(B)": "box_map50", "metrics/mAP50(M)": "mask_map50",
@@ -21,17 +20,19 @@ CURVE_COLUMNS = {"epoch": "epoch", "train/box_loss": "box_loss", "train/seg_loss
 
 def main() -> None:
     params = load_params()
-    # the model replaces models/detector only once its examples are drawn
-    with atomic_directory("models/detector") as model, atomic_directory("reports/detector") as examples:
-        result = detector_flow(str(DATASET / "data.yaml"), params.detector, params.seed, RUN_DIR, str(model))
-        write_detection_examples(model, DATASET, params.scenes.enhanced_examples, examples)
+    paths = params.paths
+    dataset = Path(paths.scenes) / "yolo"     # the YOLO dataset the scenes stage wrote
+    # the model replaces the last one only once its examples are drawn
+    with atomic_directory(paths.detector) as model, atomic_directory(paths.detector_examples) as examples:
+        result = detector_flow(str(dataset / "data.yaml"), params.detector, params.seed, RUN_DIR, str(model))
+        write_detection_examples(model, dataset, params.scenes.enhanced_examples, examples)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CURVE_COLUMNS.values())
     for row in result.curve:
         writer.writerow([int(row["epoch"]), *(round(row.get(k, float("nan")), 5) for k in list(CURVE_COLUMNS)[1:])])
-    atomic_write_text("reports/detector_curve.csv", buffer.getvalue())
-    atomic_write_json("reports/detector.json", result.metrics)
+    atomic_write_text(paths.detector_curve, buffer.getvalue())
+    atomic_write_json(paths.detector_report, result.metrics)
 
 
 if __name__ == "__main__":

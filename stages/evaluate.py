@@ -7,18 +7,16 @@ from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-QA_FILES = {"test": "data/qa/test.json", "random": "data/qa/random.json"}
-
 
 def main() -> None:
     params = load_params()
-    result = evaluate_flow("models/qa", QA_FILES, GRAPH_DIRS, params.align.device, params.parallel,
+    paths = params.paths
+    result = evaluate_flow(paths.qa_model, paths.qa_files(), paths.graph_dirs, params.align.device, params.parallel,
                            params.scoring)
-    with atomic_directory("reports/predictions") as tmp:
+    with atomic_directory(paths.predictions) as tmp:
         for name, predictions in result.predictions.items():
             (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")
-    atomic_write_json("reports/qa_metrics.json", result.metrics)
+    atomic_write_json(paths.qa_metrics, result.metrics)
 
 
 if __name__ == "__main__":

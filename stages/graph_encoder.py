@@ -12,27 +12,24 @@ from pipeline.io import atomic_directory, atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-SEMANTIC = "data/embeddings/semantic"
-
 
 def main() -> None:
     params = load_params()
-    p = params.graph_encoder
-    splits = json.loads(Path("data/splits.json").read_text(encoding="utf-8"))
-    dictionary = Dictionary.load(f"{SEMANTIC}/dictionary.json")
-    result = graph_encoder_flow(GRAPH_DIRS, splits["test"], dictionary.names, p, params.seed,
-                                f"{SEMANTIC}/vectors.safetensors")
-    save_graph_encoder(result.main.model, "models/graph_encoder", variant=result.main.variant,
+    p, paths = params.graph_encoder, params.paths
+    splits = json.loads(Path(paths.splits).read_text(encoding="utf-8"))
+    dictionary = Dictionary.load(f"{paths.semantic}/dictionary.json")
+    result = graph_encoder_flow(paths.graph_dirs, splits["test"], dictionary.names, p, params.seed,
+                                f"{paths.semantic}/vectors.safetensors")
+    save_graph_encoder(result.main.model, paths.graph_encoder, variant=result.main.variant,
                        text_encoder=params.text_encoder.model_path, text_encoder_fingerprint=result.text_fingerprint)
-    with atomic_directory("data/embeddings/structural") as tmp:
+    with atomic_directory(paths.structural) as tmp:
         for graph_id, (names, vectors) in result.embeddings.items():
             save_vectors(tmp / f"{graph_id}.safetensors", names, vectors, graph_id=graph_id)
     rows = ["epoch," + ",".join(v.variant for v in result.variants)]
     for epoch in range(len(result.main.curve)):
         rows.append(f"{epoch + 1}," + ",".join(f"{v.curve[epoch]:.6f}" for v in result.variants))
-    atomic_write_text("reports/graph_encoder_loss.csv", "\n".join(rows) + "\n")
-    atomic_write_json("reports/graph_encoder.json", {
+    atomic_write_text(paths.graph_encoder_loss, "\n".join(rows) + "\n")
+    atomic_write_json(paths.graph_encoder_report, {
         "main": result.main.variant,
         "held_out_edges": result.held_out_edges,
         "link_prediction": {v.variant: {**{k: round(x, 4) for k, x in v.metrics.items() if k != "by_relation"},

@@ -11,16 +11,15 @@ from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 
-PREDICTIONS = Path("reports/predictions/test.json")
-
 
 def main() -> None:
     params = load_params()
-    with atomic_directory("reports/grasp") as out:
-        result = grasp_flow("data/objects", "data/scenes", str(PREDICTIONS), "models/detector", params.scenes,
+    paths = params.paths
+    with atomic_directory(paths.grasp_episodes) as out:
+        result = grasp_flow(paths.objects, paths.scenes, paths.prediction_file("test"), paths.detector, params.scenes,
                             params.grasp, params.seed, str(out), params.parallel)
         atomic_write_json(Path(out) / "episodes.json", result.episodes)
-    atomic_write_json("reports/grasp_metrics.json", result.metrics)
+    atomic_write_json(paths.grasp_metrics, result.metrics)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from pipeline.params import load_params
 
 def main() -> None:
     params = load_params()
+    paths = params.paths
     outcomes = ingest_flow(document_paths([params.ingest.documents_dir]))
     raise_for_errors(outcomes)
     graphs = [o.graph for o in outcomes]
@@ -20,10 +21,10 @@ def main() -> None:
                                      **product_summary(o.document, o.graph)}
                 for o in outcomes}
 
-    write_graphs(graphs, "data/graphs")
-    write_triples_parquet(graphs, "data/triples.parquet")
-    atomic_write_json("data/products.json", products)
-    atomic_write_json("reports/ingest.json", {
+    write_graphs(graphs, paths.graphs)
+    write_triples_parquet(graphs, paths.triples)
+    atomic_write_json(paths.products, products)
+    atomic_write_json(paths.ingest_report, {
         **corpus_summary([o.document for o in outcomes], graphs),
         "per_product": {p: {k: v for k, v in s.items() if k in ("steps", "operations", "triples")}
                         for p, s in products.items()},

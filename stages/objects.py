@@ -9,13 +9,13 @@ from pipeline.vision.objects import build_objects
 
 
 def main() -> None:
-    load_params()   # no knob of its own: checked so that a typo anywhere fails here, before any work
-    with atomic_directory("data/objects") as tmp:
-        classes = build_objects(read_graphs("data/graphs"), tmp)
+    paths = load_params().paths   # no knob of its own: all checked, so that a typo anywhere fails here first
+    with atomic_directory(paths.objects) as tmp:
+        classes = build_objects(read_graphs(paths.graphs), tmp)
     families: dict[str, int] = {}
     for c in classes:
         families[c.family] = families.get(c.family, 0) + 1
-    atomic_write_json("reports/objects.json", {
+    atomic_write_json(paths.objects_report, {
         "classes": len(classes),
         "parts": sum(c.kind == "part" for c in classes),
         "tools": sum(c.kind == "tool" for c in classes),

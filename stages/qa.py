@@ -9,13 +9,13 @@ from pipeline.qa.synthesis import category_counts
 
 def main() -> None:
     params = load_params()
-    data = qa_flow("data/splits.json", ["data/graphs", "data/subgraphs", "data/random_graphs"],
-                   params.qa, params.seed)
-    with atomic_directory("data/qa") as tmp:
+    paths = params.paths
+    data = qa_flow(paths.splits, paths.graph_dirs, params.qa, params.seed)
+    with atomic_directory(paths.qa) as tmp:
         for name, records in (("train", data.train), ("test", data.test), ("random", data.random)):
             (tmp / f"{name}.json").write_text(dumps_json(records), encoding="utf-8")
     test_unseen = sum(not r["template_seen"] for r in data.test)
-    atomic_write_json("reports/qa.json", {
+    atomic_write_json(paths.qa_report, {
         "pairs": {"train": len(data.train), "test": len(data.test), "random": len(data.random)},
         "templates": {"seen": len(data.seen_templates), "held_out": len(data.held_out_templates)},
         "test_unseen_template_share": round(test_unseen / max(1, len(data.test)), 4),

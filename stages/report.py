@@ -8,7 +8,12 @@ from pipeline.reporting.report_flow import report_flow
 
 def main() -> None:
     params = load_params()
-    report_flow("reports", params.align.device)
+    paths = params.paths
+    sources = {"qa_metrics": paths.qa_metrics, "predictions": paths.prediction_file("test"),
+               "align": paths.align_report, "comparison_md": paths.comparison_markdown,
+               "scenes": paths.scenes_report, "detector": paths.detector_report, "grasp": paths.grasp_metrics}
+    image_dirs = {"scenes": paths.scene_examples, "detector": paths.detector_examples, "grasp": paths.grasp_episodes}
+    report_flow(paths.report_markdown, paths.report_html, paths.report_plots, params.align.device, sources, image_dirs)
 
 
 if __name__ == "__main__":

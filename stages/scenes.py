@@ -13,11 +13,11 @@ from pipeline.vision.scene_flow import scenes_flow, write_examples
 
 def main() -> None:
     params = load_params()
-    p = params.scenes
-    with atomic_directory("data/scenes") as tmp, atomic_directory("reports/scenes") as examples:
-        result = scenes_flow("data/objects", p, params.seed, str(tmp), params.parallel)
-        write_examples(tmp, result.plans, read_catalogue("data/objects"), p.enhanced_examples, Path(examples))
-    atomic_write_json("reports/scenes.json", result.summary)
+    p, paths = params.scenes, params.paths
+    with atomic_directory(paths.scenes) as tmp, atomic_directory(paths.scene_examples) as examples:
+        result = scenes_flow(paths.objects, p, params.seed, str(tmp), params.parallel)
+        write_examples(tmp, result.plans, read_catalogue(paths.objects), p.enhanced_examples, Path(examples))
+    atomic_write_json(paths.scenes_report, result.summary)
 
 
 if __name__ == "__main__":

@@ -9,8 +9,8 @@ from pipeline.params import load_params
 
 def main() -> None:
     params = load_params()
-    p = params.split
-    result = split_flow("data/graphs", p.test_products, p.subgraphs, p.min_steps, p.max_steps,
+    p, paths = params.split, params.paths
+    result = split_flow(paths.graphs, p.test_products, p.subgraphs, p.min_steps, p.max_steps,
                         p.random_graphs_per_level, p.random_min_steps, p.random_max_steps, params.seed)
     random_all = [g for graphs in result.random.values() for g in graphs]
     splits = {
@@ -19,10 +19,10 @@ def main() -> None:
         "test": [g.graph_id for g in result.test],
         **{f"random_{level}": [g.graph_id for g in graphs] for level, graphs in result.random.items()},
     }
-    write_graphs(result.subgraphs, "data/subgraphs")
-    write_graphs(random_all, "data/random_graphs")
-    atomic_write_json("data/splits.json", splits)
-    atomic_write_json("reports/split.json", {
+    write_graphs(result.subgraphs, paths.subgraphs)
+    write_graphs(random_all, paths.random_graphs)
+    atomic_write_json(paths.splits, splits)
+    atomic_write_json(paths.split_report, {
         "train_graphs": len(result.train),
         "train_subgraphs": len(result.subgraphs),
         "test_graphs": len(result.test),

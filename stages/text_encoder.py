@@ -7,18 +7,16 @@ from pipeline.io import atomic_directory, atomic_write_json
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-
 
 def main() -> None:
     params = load_params()
-    p = params.text_encoder
-    result = text_encoder_flow(GRAPH_DIRS, p, params.seed, ".cache/text_encoder")
-    with atomic_directory("data/embeddings/semantic") as tmp:
+    p, paths = params.text_encoder, params.paths
+    result = text_encoder_flow(paths.graph_dirs, p, params.seed, ".cache/text_encoder")
+    with atomic_directory(paths.semantic) as tmp:
         result.dictionary.save(tmp / "dictionary.json")
         save_vectors(tmp / "vectors.safetensors", result.dictionary.names, result.vectors,
                      model=p.model_path, pooling=p.pooling, fingerprint=result.model_fingerprint)
-    atomic_write_json("reports/text_encoder.json", {
+    atomic_write_json(paths.text_encoder_report, {
         "names": len(result.dictionary.names),
         "dim": int(result.vectors.shape[1]),
         "encoded_now": result.encoded,

@@ -102,10 +102,36 @@ def closure(script: Path) -> set[Path]:
 # --------------------------------------------------------------------------- dvc.yaml
 
 
+VAR = re.compile(r"\$\{\s*([\w.]+)\s*\}")
+
+
+def interpolated(value, params: dict):
+    """``value`` (dvc.yaml, parsed) with every ``${a.b}`` of params.yaml substituted as DVC does;
+    a foreach stage's ``${item}`` / ``${key}`` stay as they are."""
+    if isinstance(value, dict):
+        return {interpolated(k, params): interpolated(v, params) for k, v in value.items()}
+    if isinstance(value, list):
+        return [interpolated(v, params) for v in value]
+    if not isinstance(value, str):
+        return value
+
+    def lookup(match: re.Match) -> str:
+        node = params
+        for part in match.group(1).split("."):
+            if not isinstance(node, dict) or part not in node:
+                return match.group(0)
+            node = node[part]
+        return str(node)
+    return VAR.sub(lookup, value)
+
+
 def stages() -> dict[str, dict]:
-    """dvc.yaml's stages, a foreach stage once as ``NAME@*`` (its ``do`` template)."""
+    """dvc.yaml's stages, its ``${...}`` of params.yaml resolved, a foreach stage once as
+    ``NAME@*`` (its ``do`` template)."""
     spec = yaml.safe_load((REPO / "dvc.yaml").read_text(encoding="utf-8"))["stages"]
-    return {(f"{name}@*" if "foreach" in stage else name): stage.get("do", stage) for name, stage in spec.items()}
+    params = yaml.safe_load((REPO / "params.yaml").read_text(encoding="utf-8"))
+    return {(f"{name}@*" if "foreach" in stage else name): interpolated(stage.get("do", stage), params)
+            for name, stage in spec.items()}
 
 
 def stage_script(stage: dict) -> Path:
@@ -144,6 +170,13 @@ def test_stage_script_is_a_dep(name):
     script = stage_script(stage)
     assert (REPO / script).is_file(), f"{name}: {script} does not exist"
     assert str(script) in dep_paths(stage), f"{name}: its script {script} is not in its deps"
+
+
+def test_dvc_yaml_interpolation_is_resolved():
+    """The data deps are ``${paths.KEY}``: resolved here as DVC resolves them."""
+    deps = dep_paths(STAGES["align"])
+    assert "data/graphs" in deps and not any("${paths." in d for d in deps)
+    assert dep_paths(STAGES["baseline@*"])[-1] == "data/random_graphs"
 
 
 def test_code_deps_are_the_import_closure():

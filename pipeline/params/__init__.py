@@ -8,7 +8,7 @@ between keys) fails the first stage that runs, in seconds, as one
     params.yaml: grasp.gripper.angels: unknown key (allowed: max_width_mm, ...)
     params.yaml: align.context_tokens: must be >= 8, got 3
 
-The sections live in one module a concern (:mod:`.data`, :mod:`.encoders`, :mod:`.align`,
+The sections live in one module a concern (:mod:`.paths`, :mod:`.data`, :mod:`.encoders`, :mod:`.align`,
 :mod:`.vision`, :mod:`.grasp`, :mod:`.parallel`) on the :class:`~.base.Section` base;
 checkpoints and profiles are checked by the same models (``Section.checked``).
 """
@@ -37,6 +37,7 @@ from pipeline.params.data import IngestParams, ParaphraseParams, QAParams, Split
 from pipeline.params.encoders import GraphEncoderParams, TextEncoderParams
 from pipeline.params.grasp import CasesParams, GraspParams, GripperParams, MllmParams, OcclusionParams
 from pipeline.params.parallel import ParallelParams
+from pipeline.params.paths import PathsParams
 from pipeline.params.scoring import ScoringParams
 from pipeline.params.vision import CameraParams, DetectorParams, LightingParams, ScenesParams
 
@@ -46,7 +47,7 @@ __all__ = [
     "BackboneParams", "GCNParams", "AlignParams", "LoraParams", "ComparisonParams", "with_overrides",
     "CameraParams", "LightingParams", "ScenesParams", "DetectorParams",
     "CasesParams", "GripperParams", "OcclusionParams", "MllmParams", "GraspParams", "ParallelParams",
-    "ScoringParams",
+    "ScoringParams", "PathsParams",
 ]
 
 PARAMS_FILE = Path("params.yaml")
@@ -58,6 +59,7 @@ class Params(Section):
     NOUN: ClassVar[str] = "section"
 
     seed: Annotated[int, Field(ge=0)]  # global seed: every random choice derives from it
+    paths: PathsParams                 # every file and directory a stage reads or writes
     ingest: IngestParams
     split: SplitParams
     qa: QAParams

@@ -24,24 +24,28 @@ class ReportResult:
 
 
 @stage_flow("report")
-def report_flow(reports_dir: str, device: str) -> ReportResult:
-    """Write ``reports_dir``/README.md, index.html and plots/ (replaced whole)."""
+def report_flow(markdown: str, html: str, plots: str, device: str, sources: dict[str, str] | None = None,
+                image_dirs: dict[str, str] | None = None) -> ReportResult:
+    """Write the Markdown report ``markdown``, the page ``html`` and the rendered plots in the
+    directory ``plots`` (replaced whole). ``sources``: run_report.INPUTS name -> file, ``image_dirs``:
+    the scenes, detector and grasp example directories (both by default under the Markdown's
+    directory, which its image links are relative to)."""
     logger = get_run_logger()
-    reports = Path(reports_dir)
-    files = read_inputs(reports)
-    plots_dir = reports / "plots"
-    staging = reports / ".plots.tmp"
+    reports = Path(markdown).parent
+    files = read_inputs(reports, sources)
+    plots_dir = Path(plots)
+    staging = plots_dir.with_name(f".{plots_dir.name}.tmp")
     shutil.rmtree(staging, ignore_errors=True)
     rendered = render_dvc_plots(staging)
     shutil.rmtree(plots_dir, ignore_errors=True)
     staging.rename(plots_dir)
-    plots = [plots_dir / p.image.name for p in rendered]
-    inputs = ReportInputs(reports, files, plots, locked_stages(), flow_timings(), changed_params(),
-                          git_revision(), hardware(device), example_images(reports))
+    images = [plots_dir / p.image.name for p in rendered]
+    inputs = ReportInputs(reports, files, images, locked_stages(), flow_timings(), changed_params(),
+                          git_revision(), hardware(device), example_images(reports, image_dirs))
     text = render_markdown(inputs)
     page = render_html(text, reports)
-    atomic_write_text(reports / "README.md", text)
-    atomic_write_text(reports / "index.html", page)
-    logger.info("report: %d plots, %d stages, %d params off the defaults, %.1f MB page", len(plots),
+    atomic_write_text(markdown, text)
+    atomic_write_text(html, page)
+    logger.info("report: %d plots, %d stages, %d params off the defaults, %.1f MB page", len(images),
                 len(inputs.locked), len(inputs.params_changed), len(page) / 1e6)
-    return ReportResult(reports / "README.md", reports / "index.html", plots)
+    return ReportResult(Path(markdown), Path(html), images)

@@ -8,6 +8,7 @@ parse, naming the stage to rerun when not.
 from __future__ import annotations
 
 import json
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,10 +42,12 @@ class ReportInputs:
     images: dict[str, list[Path]] = field(default_factory=dict)   # scenes / detector / grasp example images
 
 
-def read_inputs(reports: Path) -> dict[str, object]:
+def read_inputs(reports: Path, sources: dict[str, str | Path] | None = None) -> dict[str, object]:
+    """Every INPUTS file parsed; ``sources`` (name -> file, params.yaml's paths) overrides where a
+    file is, by default under ``reports``."""
     files = {}
     for name, (rel, stage) in INPUTS.items():
-        path = reports / rel
+        path = Path(sources[name]) if sources and name in sources else reports / rel
         try:
             text = path.read_text(encoding="utf-8")
             files[name] = text if rel.endswith(".md") else json.loads(text)
@@ -53,12 +56,14 @@ def read_inputs(reports: Path) -> dict[str, object]:
     return files
 
 
-def example_images(reports: Path) -> dict[str, list[Path]]:
-    """The stages' example images: enhanced and raw scenes, detections, grasp frame strips."""
-    return {"enhanced": sorted((reports / "scenes").glob("enhanced_*.png")),
-            "scene": sorted((reports / "scenes").glob("example_*.png")),
-            "detected": sorted((reports / "detector").glob("detected_*.png")),
-            "strips": sorted((reports / "grasp").glob("*.png"))}
+def example_images(reports: Path, dirs: dict[str, str | Path] | None = None) -> dict[str, list[Path]]:
+    """The stages' example images: enhanced and raw scenes, detections, grasp frame strips, from
+    the ``scenes``, ``detector`` and ``grasp`` directories (``dirs``, by default under ``reports``)."""
+    where = {name: Path((dirs or {}).get(name, reports / name)) for name in ("scenes", "detector", "grasp")}
+    return {"enhanced": sorted(where["scenes"].glob("enhanced_*.png")),
+            "scene": sorted(where["scenes"].glob("example_*.png")),
+            "detected": sorted(where["detector"].glob("detected_*.png")),
+            "strips": sorted(where["grasp"].glob("*.png"))}
 
 
 def _table(headers: list[str], rows: list[list[object]]) -> str:
@@ -78,7 +83,7 @@ def _pct(x: float | None) -> str:
 
 
 def _image(path: Path, reports: Path, alt: str) -> str:
-    return f"![{alt}]({path.relative_to(reports).as_posix()})"
+    return f"![{alt}]({Path(os.path.relpath(path, reports)).as_posix()})"
 
 
 def _duration(seconds: float) -> str:

@@ -18,7 +18,7 @@ from pipeline.params import PARAMS_FILE, Params, apply_overrides, load_params, v
 from tests.conftest import REPO
 from tests.params.conftest import error_of
 
-SECTIONS = ["seed", "ingest", "split", "qa", "text_encoder", "graph_encoder", "align", "comparison", "scoring",
+SECTIONS = ["seed", "paths", "ingest", "split", "qa", "text_encoder", "graph_encoder", "align", "comparison", "scoring",
             "scenes", "detector", "grasp", "parallel"]
 
 
