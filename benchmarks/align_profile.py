@@ -25,9 +25,6 @@ from pipeline.encoders.store import load_vectors
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.params import load_params
 
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
-SEMANTIC = "data/embeddings/semantic"
-
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -35,14 +32,15 @@ def main() -> int:
     parser.add_argument("--threads", type=int, default=torch.get_num_threads())
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    p = load_params().align
-    dictionary = Dictionary.load(f"{SEMANTIC}/dictionary.json")
-    _, semantic, _ = load_vectors(f"{SEMANTIC}/vectors.safetensors")
-    graphs = graphs_by_id(GRAPH_DIRS)
+    params = load_params()
+    p, paths = params.align, params.paths
+    dictionary = Dictionary.load(f"{paths.semantic}/dictionary.json")
+    _, semantic, _ = load_vectors(f"{paths.semantic}/vectors.safetensors")
+    graphs = graphs_by_id(paths.graph_dirs)
     torch.manual_seed(0)
-    model, inputs = build_qa_model(p, dictionary, semantic, "models/graph_encoder")
+    model, inputs = build_qa_model(p, dictionary, semantic, paths.graph_encoder)
     examples = [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"])
-                for r in read_records("data/qa/train.json")[:2000]]
+                for r in read_records(paths.qa_file("train"))[:2000]]
     examples = [e for e in examples if e.targets is not None]
     batches = length_bucketed_batches(examples, p.batch_size, random.Random(0))[:args.n]
     optimizer = torch.optim.AdamW([q for q in model.parameters() if q.requires_grad], lr=p.lr)

@@ -32,10 +32,10 @@ def main() -> int:
     parser.add_argument("-n", type=int, default=4, help="planning cases to run")
     args = parser.parse_args()
     params = load_params()
-    grasp = params.grasp
-    annotations = [json.loads(p.read_text()) for p in sorted(Path("data/scenes/annotations").glob("*.json"))]
-    cases = planning_cases(read_predictions("reports/predictions/test.json"), annotations, grasp.cases, params.seed)
-    runner = _runner(read_catalogue("data/objects"), "data/objects", params.scenes, grasp, None)
+    grasp, paths = params.grasp, params.paths
+    annotations = [json.loads(p.read_text()) for p in sorted((Path(paths.scenes) / "annotations").glob("*.json"))]
+    cases = planning_cases(read_predictions(paths.prediction_file("test")), annotations, grasp.cases, params.seed)
+    runner = _runner(read_catalogue(paths.objects), paths.objects, params.scenes, grasp, None)
     planner = GeometricPlanner(grasp.occlusion)
     scenes = {c.id: scenes_for_case(c, annotations, grasp.cases, params.seed)[0] for c in cases[:args.n]}
     runner.run(cases[0], scenes[cases[0].id], planner, "ground_truth")      # warm-up

@@ -21,19 +21,19 @@ sys.path.insert(0, str(REPO))
 
 from pipeline.alignment.checkpoint import load_qa_model  # noqa: E402
 from pipeline.alignment.flows import graphs_by_id  # noqa: E402
-
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
+from pipeline.params import load_params  # noqa: E402
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--model", default="models/qa")
-    parser.add_argument("--questions", default="data/qa/test.json")
+    parser.add_argument("--model", default=None, help="default: params.yaml's paths.qa_model")
+    parser.add_argument("--questions", default=None, help="default: the qa stage's test.json")
     parser.add_argument("-n", type=int, default=300, help="questions to answer")
     args = parser.parse_args()
-    records = json.loads(Path(args.questions).read_text(encoding="utf-8"))[:args.n]
-    graphs = graphs_by_id([str(REPO / d) for d in GRAPH_DIRS])
-    engine = load_qa_model(args.model)
+    paths = load_params(REPO / "params.yaml").paths
+    records = json.loads(Path(args.questions or REPO / paths.qa_file("test")).read_text(encoding="utf-8"))[:args.n]
+    graphs = graphs_by_id([str(REPO / d) for d in paths.graph_dirs])
+    engine = load_qa_model(args.model or REPO / paths.qa_model)
     for g in {r["graph_id"] for r in records}:
         engine.prepare(graphs[g])
     engine.answer(graphs[records[0]["graph_id"]], records[0]["input"])     # warm-up

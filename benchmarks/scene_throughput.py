@@ -25,9 +25,10 @@ from pipeline.vision.scene_flow import scenes_flow  # noqa: E402
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-n", type=int, default=16, help="scenes to render")
-    parser.add_argument("--objects", default="data/objects", help="the objects stage's output")
+    parser.add_argument("--objects", default=None, help="the objects stage's output (default: paths.objects)")
     args = parser.parse_args()
     params = load_params()
+    args.objects = args.objects or params.paths.objects
     p = params.scenes.model_copy(update={"scenes": args.n})
     with tempfile.TemporaryDirectory() as out:
         result = scenes_flow(args.objects, p, params.seed, out, params.parallel)

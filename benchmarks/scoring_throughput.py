@@ -18,21 +18,21 @@ from pathlib import Path
 from pipeline.alignment.checkpoint import load_qa_model
 from pipeline.alignment.flows import graphs_by_id
 from pipeline.alignment.inference import score_records
-
-GRAPH_DIRS = ["data/graphs", "data/subgraphs", "data/random_graphs"]
+from pipeline.params import load_params
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--model", default="models/qa")
-    parser.add_argument("--questions", default="data/qa/test.json")
+    parser.add_argument("--model", default=None, help="default: params.yaml's paths.qa_model")
+    parser.add_argument("--questions", default=None, help="default: the qa stage's test.json")
     parser.add_argument("--every", type=int, default=8, help="score every K-th question")
     parser.add_argument("--batch-size", type=int, default=32)
     parser.add_argument("--timed", type=int, default=18, help="questions timed at batch 1 in the batched run")
     args = parser.parse_args()
-    records = json.loads(Path(args.questions).read_text(encoding="utf-8"))[::args.every]
-    graphs = graphs_by_id(GRAPH_DIRS)
-    engine = load_qa_model(args.model)
+    paths = load_params().paths
+    records = json.loads(Path(args.questions or paths.qa_file("test")).read_text(encoding="utf-8"))[::args.every]
+    graphs = graphs_by_id(paths.graph_dirs)
+    engine = load_qa_model(args.model or paths.qa_model)
     engine.answer(graphs[records[0]["graph_id"]], records[0]["input"])     # warm-up
     start = time.perf_counter()
     one, _ = score_records(engine, records, graphs)

@@ -44,7 +44,8 @@ def main() -> None:
     timings: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="assemmate-bench-") as tmp:
         work = Path(tmp)
-        shutil.copytree(REPO / "data" / "documents", work / "data" / "documents")
+        documents = params["ingest"]["documents_dir"]
+        shutil.copytree(REPO / documents, work / documents)
         (work / "params.yaml").write_text(yaml.safe_dump(params))
         env = {**os.environ, "PREFECT_HOME": str(work / ".prefect")}
         for stage in ORDER[:last + 1]:
@@ -52,7 +53,7 @@ def main() -> None:
             subprocess.run([sys.executable, str(REPO / "stages" / f"{stage}.py")], cwd=work, env=env, check=True,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             timings[stage] = time.perf_counter() - start
-        qa = work / "reports" / "qa.json"
+        qa = work / params["paths"]["qa_report"]
         pairs = json.loads(qa.read_text())["pairs"] if qa.exists() else {}
     timed = {s: timings[s] for s in args.stages}
     print(f"profile={args.profile} qa_pairs={pairs}")

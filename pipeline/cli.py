@@ -78,6 +78,13 @@ def cmd_profile(args: argparse.Namespace) -> int:
     return 0
 
 
+def default_model_dir() -> str:
+    """The align stage's model directory: params.yaml's ``paths.qa_model`` (``models/qa``)."""
+    from pipeline.params import load_params
+
+    return load_params(PARAMS_FILE).paths.qa_model
+
+
 def cmd_ask(args: argparse.Namespace) -> int:
     from pipeline.alignment.checkpoint import load_qa_model
     from pipeline.graphs.graph import KnowledgeGraph
@@ -91,7 +98,7 @@ def cmd_ask(args: argparse.Namespace) -> int:
         raise ConfigError("--questions needs --out PRED.json")
     graph = KnowledgeGraph.load(args.graph)
     items = read_questions(args.questions) if args.questions else [{"input": args.question, "output": None}]
-    engine = load_qa_model(args.model, args.device)
+    engine = load_qa_model(args.model or default_model_dir(), args.device)
     engine.prepare(graph)
     predictions = []
     for item in items:
@@ -139,8 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--graph", required=True, metavar="GRAPH.json", help="the graph (may be new: embedded inductively)")
     p.add_argument("--questions", metavar="QA.json", help="a QA file of questions")
     p.add_argument("--out", metavar="PRED.json", help="where to write the predictions (with --questions)")
-    p.add_argument("--model", default="models/qa", metavar="DIR",
-                   help="trained model directory (default: models/qa, from the last `dvc repro`)")
+    p.add_argument("--model", default=None, metavar="DIR",
+                   help="trained model directory (default: params.yaml's paths.qa_model, models/qa, from the "
+                        "last `dvc repro`)")
     p.add_argument("--device", default=None, help="cpu or cuda (default: the device it was trained on)")
     p.set_defaults(func=cmd_ask)
     return parser
