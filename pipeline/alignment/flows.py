@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,13 +16,13 @@ from pipeline.alignment.data import Example, QAInputs
 from pipeline.alignment.inference import Answerer, QAEngine, score_records
 from pipeline.alignment.model import GraphQAModel
 from pipeline.alignment.training import EpochStats, TrainSettings, train
-from pipeline.distributed.task_runners import describe, task_runner
+from pipeline.distributed.fan_out import describe, fan_out
 from pipeline.encoders.store import load_vectors
 from pipeline.encoders.vocabulary import Dictionary
 from pipeline.errors import ConfigError
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.store import read_graphs
-from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.align import AlignParams, with_overrides
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.scoring import ScoringParams
@@ -99,17 +101,21 @@ class EvaluationResult:
     metrics: dict[str, dict]
 
 
-@stage_task(task_run_name="score-{name}")
-def score_task(name: str, model_dir: str, records: list[dict], graphs: dict[str, KnowledgeGraph],
-               device: str, scoring: ScoringParams) -> tuple[list[dict], dict]:
-    """Load the model in ``model_dir`` and score ``records`` (a Dask worker's task)."""
-    return score_engine(name, load_qa_model(model_dir, device), records, graphs, scoring)
+def score_set(named_records: tuple[str, list[dict]], model_dir: str, graphs: dict[str, KnowledgeGraph],
+              device: str, scoring: ScoringParams) -> tuple[list[dict], dict]:
+    """Load the model in ``model_dir`` and score a (name, records) set (on a Dask worker:
+    it logs to the worker's stderr)."""
+    name, records = named_records
+    return score_engine(name, load_qa_model(model_dir, device), records, graphs, scoring,
+                        logger=logging.getLogger(__name__))
 
 
 def score_engine(name: str, engine: Answerer, records: list[dict], graphs: dict[str, KnowledgeGraph],
-                 scoring: ScoringParams) -> tuple[list[dict], dict]:
-    """Score a ready engine (a :class:`QAEngine` or a text baseline's) on ``records``."""
-    logger = get_run_logger()
+                 scoring: ScoringParams, logger: logging.Logger | logging.LoggerAdapter | None = None
+                 ) -> tuple[list[dict], dict]:
+    """Score a ready engine (a :class:`QAEngine` or a text baseline's) on ``records``;
+    progress to ``logger`` (default: the running flow's)."""
+    logger = logger or get_run_logger()
     predictions, metrics = score_records(engine, records, graphs, log=lambda m: logger.info("%s: %s", name, m),
                                          batch_size=scoring.batch_size, timed_questions=scoring.timed_questions)
     logger.info("%s: accuracy %s, nLCS %s, wJaccard %s, %.1f context tokens, %s s a question", name,
@@ -125,7 +131,7 @@ def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str
     latency sample (``scoring``; :func:`pipeline.alignment.inference.score_records`).
 
     ``parallel.task_runner``: local scores the sets one after the other in this thread;
-    dask scores each set as a task on the Dask cluster (each worker loads the model).
+    dask scores the sets on the Dask cluster (:func:`score_set`: each worker loads the model).
     """
     graphs = graphs_by_id(graph_dirs)
     out = EvaluationResult({}, {})
@@ -139,12 +145,9 @@ def evaluate_flow(model_dir: str, qa_files: dict[str, str], graph_dirs: list[str
     else:
         logger = get_run_logger()
         logger.info("scoring %d sets on %s", len(names), describe(parallel, local_workers=1))
-        with task_runner(parallel, local_workers=1) as runner:
-            futures = [runner.submit(score_task, {"name": name, "model_dir": model_dir,
-                                                  "records": quote(read_records(qa_files[name])),
-                                                  "graphs": quote(graphs), "device": device, "scoring": scoring})
-                       for name in names]
-            scored = results(futures)
+        score = functools.partial(score_set, model_dir=model_dir, graphs=graphs, device=device, scoring=scoring)
+        scored = fan_out(score, [(name, read_records(qa_files[name])) for name in names], parallel,
+                         local_workers=1, progress=lambda n, total: logger.info("%d/%d sets scored", n, total))
     for name, (predictions, metrics) in zip(names, scored):
         out.predictions[name], out.metrics[name] = predictions, metrics
     return out

@@ -1,15 +1,18 @@
 """Prefect flow of the ``grasp`` stage: planning cases x runs x (planner, perception)
-episodes in ManiSkill, in a process pool.
+episodes in ManiSkill, in worker processes (:func:`pipeline.distributed.fan_out.fan_out`).
 
 Each worker process keeps one ``AssemMateBinPick-v1`` env (its renderer compiles shaders
-once) and, when the detector perception is evaluated, one detector; every episode rebuilds
-its scene, so results do not depend on which worker ran what before. Episodes are
+once) and, when the detector perception is evaluated, one detector; a failed chunk drops
+them (:func:`reset_worker`) before its one retry. Every episode rebuilds its scene, so
+results do not depend on which worker ran what before. Episodes are
 deterministic up to OMPL's random sampling, which only runs when a straight (screw)
 motion is blocked.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import json
 import os
 import time
@@ -19,11 +22,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.distributed.task_runners import describe, task_runner
+from pipeline.distributed.fan_out import describe, fan_out
 from pipeline.errors import AssemMateError
 from pipeline.grasping.cases import PlanningCase, planning_cases, read_predictions, scenes_for_case
 from pipeline.grasping.metrics import per_class, summarise
-from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.grasp import GraspParams
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.vision import ScenesParams
@@ -77,32 +80,34 @@ def _planner(name: str, params: GraspParams):
     return _PLANNERS[name]
 
 
-def _run_chunk(specs: list[EpisodeSpec], classes: list[ObjectClass], objects_dir: str, scenes_dir: str,
-               scenes: ScenesParams, params: GraspParams, detector_dir: str | None, frames_dir: str) -> list[dict]:
+def run_chunk(specs: list[EpisodeSpec], classes: list[ObjectClass], objects_dir: str, scenes_dir: str,
+              scenes: ScenesParams, params: GraspParams, detector_dir: str | None, frames_dir: str) -> list[dict]:
     """Run ``specs`` in this process's env; their records (frame strips written)."""
+    runner = _runner(classes, objects_dir, scenes, params, detector_dir)
+    done = []
+    for spec in specs:
+        annotation = json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
+        start = time.perf_counter()
+        result = runner.run(spec.case, annotation, _planner(spec.planner, params), spec.perception,
+                            frames=spec.frames)
+        record = {**result.record(), "run": spec.run, "question": spec.case.question,
+                  "seconds": round(time.perf_counter() - start, 2), "pid": os.getpid()}
+        if spec.frames and result.frames:
+            name = f"{spec.planner}_{spec.perception}_{spec.case.id}_run{spec.run}.png"
+            cv2.imwrite(str(Path(frames_dir) / name), _strip(result.frames))
+            record["frames"] = name
+        done.append(record)
+    return done
+
+
+def reset_worker() -> None:
+    """Drop this process's env, detector and planners: the next chunk (a retry) starts fresh."""
     global _RUNNER
-    try:
-        runner = _runner(classes, objects_dir, scenes, params, detector_dir)
-        done = []
-        for spec in specs:
-            annotation = json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
-            start = time.perf_counter()
-            result = runner.run(spec.case, annotation, _planner(spec.planner, params), spec.perception,
-                                frames=spec.frames)
-            record = {**result.record(), "run": spec.run, "question": spec.case.question,
-                      "seconds": round(time.perf_counter() - start, 2), "pid": os.getpid()}
-            if spec.frames and result.frames:
-                name = f"{spec.planner}_{spec.perception}_{spec.case.id}_run{spec.run}.png"
-                cv2.imwrite(str(Path(frames_dir) / name), _strip(result.frames))
-                record["frames"] = name
-            done.append(record)
-        return done
-    except Exception:
-        _RUNNER = None   # a retry starts from a fresh env
-        raise
-
-
-run_chunk = stage_task(name="grasp-episodes")(_run_chunk)
+    runner, _RUNNER = _RUNNER, None
+    _PLANNERS.clear()
+    if runner is not None:
+        with contextlib.suppress(Exception):   # an env that failed may not close cleanly
+            runner.env.close()
 
 
 def _strip(frames: list[np.ndarray], per_row: int = 6) -> np.ndarray:
@@ -151,7 +156,7 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     from the QA answers in ``predictions_path`` (read here: as a flow parameter the list
     can outgrow what the Prefect API accepts, 512 KB). ``scenes`` (the
     scenes stage's params) gives the tray, camera and relation settings the task matches;
-    the episode tasks run on ``parallel``'s task runner (``params.workers`` local processes
+    the episode chunks fan out as ``parallel`` says (``params.workers`` local processes
     by default)."""
     logger = get_run_logger()
     start = time.perf_counter()
@@ -167,18 +172,17 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     logger.info("%d cases (%d single-hop, %d multi-hop) -> %d episodes in %d tasks on %s", len(cases),
                 sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases), len(specs),
                 len(chunks), describe(parallel, params.workers))
-    with task_runner(parallel, params.workers) as runner:
-        futures = [runner.submit(run_chunk.with_options(retries=1),
-                                 {"specs": chunk, "classes": quote(classes), "objects_dir": objects_dir,
-                                  "scenes_dir": scenes_dir, "scenes": scenes, "params": params,
-                                  "detector_dir": detector_dir if use_detector else None,
-                                  "frames_dir": frames_dir}) for chunk in chunks]
-        try:
-            records = [r for chunk in results(futures, "episode tasks") for r in chunk]
-        except AssemMateError:
-            raise
-        except Exception as e:   # a simulator error or a crashed worker, after its retry
-            raise GraspRunError(f"grasp episodes failed: {type(e).__name__}: {e}") from None
+    run = functools.partial(run_chunk, classes=classes, objects_dir=objects_dir, scenes_dir=scenes_dir,
+                            scenes=scenes, params=params, detector_dir=detector_dir if use_detector else None,
+                            frames_dir=frames_dir)
+    try:
+        done = fan_out(run, chunks, parallel, params.workers, retries=1, reset=reset_worker,
+                       progress=lambda n, total: logger.info("%d/%d episode tasks", n, total))
+    except AssemMateError:
+        raise
+    except Exception as e:   # a simulator error or a crashed worker, after its retry
+        raise GraspRunError(f"grasp episodes failed: {type(e).__name__}: {e}") from None
+    records = [r for chunk in done for r in chunk]
     records.sort(key=lambda r: (r["planner"], r["perception"], r["case"], r["run"]))
     summary = summarise(records)
     metrics = {**_flat(summary), "settings": summary, "per_class": per_class(records),

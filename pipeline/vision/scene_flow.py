@@ -1,12 +1,14 @@
 """Prefect flow of the ``scenes`` stage: plan, render and label the stacked scenes.
 
-Scenes render in a process pool (SAPIEN's renderer is native state, not thread-safe):
-tasks of ``scenes_per_task`` scenes each, retried ``retries`` times. Each worker process
-keeps one :class:`Studio` for all the scenes it renders, so it compiles its shaders once.
+Scenes render in worker processes (SAPIEN's renderer is native state, not thread-safe;
+:func:`pipeline.distributed.fan_out.fan_out`): chunks of ``scenes_per_task`` scenes each,
+retried ``retries`` times. Each worker process keeps one :class:`Studio` for all the scenes
+it renders, so it compiles its shaders once; a failed chunk drops it (:func:`reset_studio`).
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from dataclasses import dataclass
@@ -15,9 +17,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.distributed.task_runners import describe, task_runner
+from pipeline.distributed.fan_out import describe, fan_out
 from pipeline.errors import AssemMateError, ConfigError
-from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
+from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
@@ -33,24 +35,23 @@ class SceneRenderError(AssemMateError):
     """Rendering a scene failed in a worker, retries included."""
 
 
-def _render_chunk(plans: list[ScenePlan], classes: list[ObjectClass], objects_dir: str, params: ScenesParams,
-                  out: str) -> list[dict]:
+def render_chunk(plans: list[ScenePlan], classes: list[ObjectClass], objects_dir: str, params: ScenesParams,
+                 out: str) -> list[dict]:
     """Render ``plans`` in this process's studio; per scene timings, end time and pid."""
     global _STUDIO
-    try:
-        if _STUDIO is None:
-            _STUDIO = Studio(params)
-        done = []
-        for plan in plans:
-            timing = render_scene(_STUDIO, plan, classes, Path(objects_dir), params, Path(out))
-            done.append({**timing, "end": time.time(), "pid": os.getpid()})
-        return done
-    except Exception:
-        _STUDIO = None   # a retry starts from a fresh studio
-        raise
+    if _STUDIO is None:
+        _STUDIO = Studio(params)
+    done = []
+    for plan in plans:
+        timing = render_scene(_STUDIO, plan, classes, Path(objects_dir), params, Path(out))
+        done.append({**timing, "end": time.time(), "pid": os.getpid()})
+    return done
 
 
-render_chunk = stage_task(name="render-scenes")(_render_chunk)
+def reset_studio() -> None:
+    """Drop this process's studio: the next chunk (a retry) starts from a fresh one."""
+    global _STUDIO
+    _STUDIO = None
 
 
 @dataclass
@@ -87,8 +88,8 @@ def _throughput(timings: list[dict], views: int) -> dict:
 
 @stage_flow("scenes")
 def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, parallel: ParallelParams) -> ScenesResult:
-    """Plan, render and label every scene into ``out`` (an empty directory); the render tasks
-    run on ``parallel``'s task runner (``params.workers`` local processes by default)."""
+    """Plan, render and label every scene into ``out`` (an empty directory); the render
+    chunks fan out as ``parallel`` says (``params.workers`` local processes by default)."""
     logger = get_run_logger()
     start = time.perf_counter()
     icd = ensure_vulkan()
@@ -99,17 +100,16 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, par
     chunks = [plans[i:i + params.scenes_per_task] for i in range(0, len(plans), params.scenes_per_task)]
     logger.info("%d scenes x %d views in %d tasks on %s (Vulkan driver %s)", len(plans),
                 params.views_per_scene, len(chunks), describe(parallel, params.workers), icd)
-    task = render_chunk.with_options(retries=params.retries)
-    with task_runner(parallel, params.workers) as runner:
-        futures = [runner.submit(task, {"plans": chunk, "classes": quote(classes), "objects_dir": objects_dir,
-                                        "params": params, "out": out}) for chunk in chunks]
-        try:
-            timings = [t for chunk in results(futures, "scene tasks") for t in chunk]
-        except AssemMateError:
-            raise
-        except Exception as e:   # a SAPIEN error or a crashed worker, after its retries
-            raise SceneRenderError(f"scene rendering failed after {params.retries} retries: "
-                                   f"{type(e).__name__}: {e}") from None
+    render = functools.partial(render_chunk, classes=classes, objects_dir=objects_dir, params=params, out=out)
+    try:
+        done = fan_out(render, chunks, parallel, params.workers, retries=params.retries, reset=reset_studio,
+                       progress=lambda n, total: logger.info("%d/%d scene tasks", n, total))
+    except AssemMateError:
+        raise
+    except Exception as e:   # a SAPIEN error or a crashed worker, after its retries
+        raise SceneRenderError(f"scene rendering failed after {params.retries} retries: "
+                               f"{type(e).__name__}: {e}") from None
+    timings = [t for chunk in done for t in chunk]
     summary = summarise(Path(out), plans, classes, params, timings)
     summary["seconds"] = round(time.perf_counter() - start, 2)
     return ScenesResult(summary, plans)
