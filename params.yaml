@@ -105,7 +105,8 @@ graph_encoder:               # CompGCN trained self-supervised by link predictio
   lr: 0.001
   label_smoothing: 0.1       # 1-N scoring targets
   held_out_fraction: 0.15    # share of each test graph's edges held out for MRR / Hits@k
-  compare: [mult, none]      # extra variants trained on the same split for the report (none = no GCN layers)
+  compare: [none]            # extra variants trained on the same split for the report (none = no GCN layers;
+                             # mult: the paper's other composition, +1 min; paper profile: [mult, none])
   device: cpu                # cpu | cuda
 
 align:                       # graph QA: projectors (+ anchored GCN, pointer) around a frozen backbone
@@ -129,8 +130,8 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
     layers: 2
     composition: corr        # sub | mult | corr
     dropout: 0.1
-  train_pairs: null          # train on the first N pairs of data/qa/train.json (null: all)
-  epochs: 3                  # paper: up to 100 (4 here until the one-hour budget: 5 min an epoch on 2 cores)
+  train_pairs: 4000          # train on the first N pairs of data/qa/train.json (null: all 6000; paper profile: all)
+  epochs: 2                  # paper: up to 100; here 2 x 4000 pairs fit the one-hour budget (~6 min an epoch on 2 cores)
   batch_size: 16             # paper: 1
   lr: 0.002                  # paper: 1e-4 (batch 1)
   weight_decay: 0.01         # AdamW
@@ -146,12 +147,12 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
 comparison:                  # the paper's Table 2 on our data (stages baseline@*, ablate@*, compare)
   # every baseline and ablation run trains with align's optimiser settings on this smaller budget
   # (the main model: align.train_pairs / align.epochs); the ablation `full` is ours on the same budget
-  train_pairs: 1200          # pairs of data/qa/train.json (seeded, each product its share: stage comparison_train)
+  train_pairs: 600           # pairs of data/qa/train.json (seeded, each product its share: stage comparison_train)
   epochs: 1
-  test_questions: 360        # held-out questions scored (seeded, same for every method; up to half multi-hop; null: all)
-  random_questions: 300      # random-graph questions scored (seeded sample; null: all); no document exists for them
-  retrieval_tokens: 512      # text baselines: most tokens of triples / document lines in the prompt, always capped
-                             # by the backbone's window (MiniLM 512: the window is filled; paper: the whole text)
+  test_questions: 240        # held-out questions scored (seeded, same for every method; up to half multi-hop; null: all)
+  random_questions: 150      # random-graph questions scored (seeded sample; null: all); no document exists for them
+  retrieval_tokens: 256      # text baselines: most tokens of triples / document lines in the prompt, always capped
+                             # by the backbone's window (MiniLM 512; 256: twice our context, half the cost; paper: the whole text)
   lora:                      # the +LoRA baselines' adapters (peft) on the backbone's attention
     r: 8
     alpha: 16
@@ -202,7 +203,7 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
   min_visible_fraction: 0.1  # an object is labelled for YOLO when at least this share of it is seen ...
   min_pixels: 40             # ... and at least this many pixels
   cover_fraction: 0.02       # i covers j (in a view) when i hides at least this share of j's silhouette
-  workers: 2                 # parallel render processes (Prefect process pool)
+  workers: 2                 # parallel render processes (parallel.task_runner local)
   scenes_per_task: 5         # scenes a task renders (each process compiles shaders once, 5-12 s)
   retries: 2                 # a failed task is retried this often
   enhanced_examples: 3       # vision-enhanced example images written to reports/scenes/
@@ -210,7 +211,7 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
-  epochs: 20                 # ~50-70 s an epoch on 2 cores for 224 images at 320 (32 put the default repro far over an hour)
+  epochs: 10                 # ~75-100 s an epoch on 2 cores for 224 images at 320 (20 put the default repro far over an hour)
   imgsz: 320                 # training and prediction size (paper profile 640)
   batch: 8
   nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
@@ -222,7 +223,7 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
                              # 6e-5 for the catalogue's 165 classes, far too slow from scratch)
   lr0: 0.002
   mosaic: 1.0                # mosaic augmentation probability
-  close_mosaic: 5            # last epochs without mosaic
+  close_mosaic: 3            # last epochs without mosaic
   device: cpu                # cpu | cuda[:N]
 
 grasp:                       # stage grasp: QA answers -> grasp plans run by a Panda in ManiSkill
@@ -245,7 +246,7 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   cases:
     single: 6                # single-hop planning cases (paper 10)
     multi: 4                 # multi-hop planning cases (paper 10)
-    runs: 3                  # runs a case, each in another held-out scene (paper 10)
+    runs: 2                  # runs a case, each in another held-out scene (paper 10)
     max_targets: 4           # a multi-hop answer's first targets kept
     prefer_buried: true      # run a case in the scenes where its first target is most buried
     answers: predicted       # predicted: the QA model's answers drive the robot | gold: the reference answers
@@ -273,12 +274,12 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
     api_key_env: ASSEMMATE_MLLM_API_KEY   # environment variable with the key; never logged
     timeout_s: 30
     max_reply_bytes: 8192
-  workers: 2                 # parallel simulation processes (Prefect process pool)
+  workers: 2                 # parallel simulation processes (parallel.task_runner local)
   frame_strips: 3            # episodes a setting drawn as frame strips into reports/grasp/
 
 parallel:                    # running past one machine (docs/scaling.md)
   task_runner: local         # scenes, grasp, evaluate tasks: local (each stage's own process pool; evaluate
-                             # scores in its own thread) | dask (prefect-dask: a Dask cluster)
+                             # scores in its own thread) | dask (a Dask cluster, pipeline/distributed/fan_out.py)
   dask_address: null         # dask: a scheduler such as tcp://10.0.0.5:8786 (workers share this repo's path
                              # and environment); null: a local Dask cluster started for the stage
   dask_workers: 2            # dask without an address: the local cluster's worker processes (one thread each)

@@ -7,6 +7,7 @@ qa.train_pairs: 22000
 qa.random_questions_per_graph: null
 graph_encoder.embed_dim: 768
 graph_encoder.epochs: 60
+graph_encoder.compare: [mult, none]
 # Graph QA on the paper's backbone: a local LLaMA-3-8B (4-bit, CUDA) decoding free text.
 # Put the weights (a Hugging Face directory with config.json) at models/llama-3-8b or name
 # another local path; nothing is downloaded. Add -S align.mode=paper for the paper's
@@ -20,6 +21,7 @@ align.device: cuda
 align.batch_size: 4
 align.lr: 0.0001
 align.epochs: 3
+align.train_pairs: null
 # The comparison on the paper's scale: every question, the whole text where LLaMA-3's 8k
 # window holds it, LoRA on LLaMA's attention projections.
 comparison.train_pairs: 22000

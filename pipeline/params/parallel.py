@@ -12,7 +12,7 @@ from pipeline.params.base import Section, rule
 
 
 class ParallelParams(Section):
-    task_runner: Literal[TASK_RUNNERS]  # local: each stage's own pool | dask: a Dask cluster (prefect-dask)
+    task_runner: Literal[TASK_RUNNERS]  # local: each stage's own pool | dask: a Dask cluster (distributed)
     dask_address: Annotated[str, rule(lambda v: "://" in v, "null or a scheduler address such as tcp://host:8786")
                             ] | None    # dask: the scheduler; null: a local cluster per run
     dask_workers: Annotated[int, Field(ge=1)]     # dask, no address: local cluster's worker processes (1 thread each)
