@@ -72,7 +72,8 @@ split:
   random_max_steps: 8
 
 qa:
-  train_pairs: 6000          # training QA pairs over training graphs + subgraphs (paper: 22,000)
+  train_pairs: 4000          # training QA pairs over training graphs + subgraphs (paper: 22,000; 6000 -> 4000 for the
+                             # one-hour budget: align's time is linear in it)
   holdout_fraction: 0.25     # share of each category's templates never used in training
   test_questions_per_graph: null     # null: every fact of every held-out product once
   random_questions_per_graph: 80     # per random graph (null: every fact)
@@ -130,8 +131,8 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
     layers: 2
     composition: corr        # sub | mult | corr
     dropout: 0.1
-  train_pairs: 4000          # train on the first N pairs of data/qa/train.json (null: all 6000; paper profile: all)
-  epochs: 2                  # paper: up to 100; here 2 x 4000 pairs fit the one-hour budget (~6 min an epoch on 2 cores)
+  train_pairs: null          # train on the first N pairs of data/qa/train.json (null: all)
+  epochs: 2                  # paper: up to 100; here 2 epochs of qa.train_pairs fit the one-hour budget (~6 min an epoch)
   batch_size: 16             # paper: 1
   lr: 0.002                  # paper: 1e-4 (batch 1)
   weight_decay: 0.01         # AdamW

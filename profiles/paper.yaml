@@ -21,7 +21,6 @@ align.device: cuda
 align.batch_size: 4
 align.lr: 0.0001
 align.epochs: 3
-align.train_pairs: null
 # The comparison on the paper's scale: every question, the whole text where LLaMA-3's 8k
 # window holds it, LoRA on LLaMA's attention projections.
 comparison.train_pairs: 22000
