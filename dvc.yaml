@@ -224,6 +224,7 @@ stages:
       - pipeline/metrics.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/progress.py
       - pipeline/qa/__init__.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
@@ -276,6 +277,7 @@ stages:
       - pipeline/metrics.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/progress.py
       - pipeline/qa/__init__.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
@@ -354,6 +356,7 @@ stages:
         - pipeline/metrics.py
         - pipeline/orchestration.py
         - pipeline/params
+        - pipeline/progress.py
         - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
@@ -409,6 +412,7 @@ stages:
         - pipeline/metrics.py
         - pipeline/orchestration.py
         - pipeline/params
+        - pipeline/progress.py
         - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
@@ -471,6 +475,7 @@ stages:
       - pipeline/metrics.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/progress.py
       - pipeline/qa/__init__.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
@@ -567,6 +572,7 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/progress.py
       - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/dataset.py
@@ -611,6 +617,7 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/progress.py
       - pipeline/vision/__init__.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_flow.py
@@ -653,6 +660,7 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/progress.py
       - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/detector.py

@@ -71,8 +71,9 @@ def align_flow(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_
 
 
 def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
-                 params: AlignParams, seed: int) -> AlignResult:
-    """Build and train a QA model (inside a stage's flow: its logger reports the epochs)."""
+                 params: AlignParams, seed: int, label: str = "align") -> AlignResult:
+    """Build and train a QA model (inside a stage's flow: its logger reports the batches
+    and epochs, ``label`` naming the training)."""
     logger = get_run_logger()
     start = time.perf_counter()
     dictionary = Dictionary.load(f"{semantic_dir}/dictionary.json")
@@ -89,7 +90,7 @@ def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, grap
     logger.info("%s mode, %s decoder: %d pairs, %d with every answer entity in the context, %d trainable "
                 "parameters", params.mode, params.decoder, len(grounded), len(examples), trainable)
     settings = TrainSettings.from_params(params, seed=seed)
-    curve = train(model, examples, inputs, graphs, settings, log=logger.info)
+    curve = train(model, examples, inputs, graphs, settings, log=logger.info, label=label)
     return AlignResult(model.cpu(), dictionary, semantic, curve, len(examples), len(grounded) - len(examples),
                        sum(e.context_length for e in grounded) / max(1, len(grounded)), trainable,
                        time.perf_counter() - start, inputs)
@@ -175,7 +176,7 @@ def ablation_flow(name: str, train_path: str, qa_files: dict[str, str], sample_s
                   scoring: ScoringParams, seed: int) -> AblationResult:
     """Train one variant of our model (``params``: see :func:`ablation_params`) and score it
     on the comparison sample of each QA file (:func:`pipeline.qa.sampling.comparison_sample`)."""
-    fit = fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed)
+    fit = fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed, label=name)
     graphs = graphs_by_id(graph_dirs)
     model, inputs = fit.model.to(params.device), fit.inputs
     engine = QAEngine(model, inputs, params.max_answer_tokens, params.constrain_generation)

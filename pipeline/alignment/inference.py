@@ -27,6 +27,7 @@ from pipeline.alignment.model import GraphQAModel
 from pipeline.errors import GraphError
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.metrics import accuracy, nlcs, weighted_jaccard
+from pipeline.progress import Progress
 
 # names -> semantic vectors, for names outside the dictionary (the text encoder)
 NameEmbedder = Callable[[list[str]], Mapping[str, torch.Tensor]]
@@ -122,7 +123,8 @@ def score_records(engine: Answerer, records: list[dict], graphs: Mapping[str, Kn
     Records outside the timed sample (:func:`timed_indices`) are answered ``batch_size`` at
     a time (grouped by graph and question length, so padding stays small), then the timed
     ones one at a time with the model warm; their ``seconds`` make ``seconds_per_question``.
-    ``batch_size`` 1 with ``timed_questions`` None times every question.
+    ``batch_size`` 1 with ``timed_questions`` None times every question. ``log`` gets the
+    questions answered of the total, the rate and the time left, at most every 30 s.
 
     Returns the predictions in record order (``input``, ``prediction``, ``output``,
     ``seconds`` (None for batched ones) and audit fields) and the metrics: single-hop Acc,
@@ -135,16 +137,16 @@ def score_records(engine: Answerer, records: list[dict], graphs: Mapping[str, Kn
     answers: dict[int, Answer] = {}
     batched = sorted((i for i in range(len(records)) if i not in timed),
                      key=lambda i: (records[i]["graph_id"], len(records[i]["input"]), i))
+    progress = Progress(len(records), "answering", log, unit="question")   # at most every 30 s
     for start in range(0, len(batched), batch_size):
         chunk = batched[start:start + batch_size]
         answered = engine.answer_batch([(graphs[records[i]["graph_id"]], records[i]["input"]) for i in chunk])
         answers.update(zip(chunk, answered))
-        if len(answers) // 500 > (len(answers) - len(chunk)) // 500:
-            log(f"{len(answers)}/{len(records)} answered")
+        progress.update(len(chunk))
     for i in sorted(timed):
         answers[i] = engine.answer(graphs[records[i]["graph_id"]], records[i]["input"])
-        if len(answers) % 500 == 0:
-            log(f"{len(answers)}/{len(records)} answered")
+        progress.update()
+    progress.close()
     predictions = []
     for i, r in enumerate(records):
         a = answers[i]

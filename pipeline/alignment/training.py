@@ -26,6 +26,7 @@ from pipeline.alignment.model import GraphQAModel
 from pipeline.distributed.data_parallel import all_reduce_sum, current_world
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.params.align import AlignParams
+from pipeline.progress import Progress
 
 
 @dataclass(frozen=True)
@@ -92,8 +93,12 @@ def length_bucketed_batches(examples: list[Example], batch_size: int, rng: rando
 
 def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs: QAInputs | Collator,
           graphs: Mapping[str, KnowledgeGraph], settings: TrainSettings,
-          log: Callable[[str], None] = lambda s: None) -> list[EpochStats]:
+          log: Callable[[str], None] = lambda s: None, label: str = "train") -> list[EpochStats]:
     """Train in place on ``examples`` (those whose answer lies in their context).
+
+    ``log`` gets the batches of each epoch as they go (``LABEL epoch 1/2: 120/250 batches,
+    0.71 batch/s, 3 min left``, at most every 30 s: :class:`pipeline.progress.Progress`)
+    and one summary line an epoch.
 
     ``model`` is a :class:`GraphQAModel` or any module with its ``forward(batch) -> (logits,
     targets)``, ``config.decoder`` and ``device`` (the text baselines' model). With a process
@@ -119,7 +124,9 @@ def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs
         # summed over batches: each batch's loss parts weighted by this rank's share of it
         loss_sum = ce_sum = penalty_sum = 0.0
         correct = scored = batches = 0
-        for indices in length_bucketed_batches(examples, settings.batch_size, rng):
+        order = length_bucketed_batches(examples, settings.batch_size, rng)
+        progress = Progress(len(order), f"{label} epoch {epoch}/{settings.epochs}", log, unit="batch")
+        for indices in order:
             mine = world.shard(indices)
             share = len(mine) / len(indices)
             # a rank with no example of a short last batch still joins the gradient sync
@@ -134,6 +141,7 @@ def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs
             optimizer.step()
             schedule.step()
             batches += 1
+            progress.update()
             if not mine:
                 continue
             valid = targets != -100
@@ -142,6 +150,7 @@ def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs
             loss_sum += float(parts.total.detach()) * share
             ce_sum += float(parts.ce.detach()) * share
             penalty_sum += float(parts.penalty.detach()) * share
+        progress.close()
         loss_sum, ce_sum, penalty_sum, correct, scored = all_reduce_sum(
             [loss_sum, ce_sum, penalty_sum, correct, scored], model.device)
         stats = EpochStats(epoch, loss_sum / batches, ce_sum / batches, penalty_sum / batches,

@@ -70,7 +70,7 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
     curve: list[EpochStats] = []
     if trainable:
         settings = TrainSettings.from_params(align, epochs=comparison.epochs, seed=seed)
-        curve = train(model, examples, inputs, graphs, settings, log=logger.info)
+        curve = train(model, examples, inputs, graphs, settings, log=logger.info, label=method)
     else:
         logger.info("%s: nothing to train (a frozen backbone that generates): answering in context", method)
     engine = TextQAEngine(model.eval(), inputs, align.max_answer_tokens, align.constrain_generation)

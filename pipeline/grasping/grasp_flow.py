@@ -30,6 +30,7 @@ from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.grasp import GraspParams
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.vision import ScenesParams
+from pipeline.progress import Progress
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
 from pipeline.vision.vulkan import ensure_vulkan
 
@@ -177,7 +178,7 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
                             frames_dir=frames_dir)
     try:
         done = fan_out(run, chunks, parallel, params.workers, retries=1, reset=reset_worker,
-                       progress=lambda n, total: logger.info("%d/%d episode tasks", n, total))
+                       progress=Progress(len(chunks), "grasp", logger.info, unit="task").reached)
     except AssemMateError:
         raise
     except Exception as e:   # a simulator error or a crashed worker, after its retry

@@ -13,6 +13,7 @@ import csv
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ import numpy as np
 
 from pipeline.errors import AssemMateError
 from pipeline.params.vision import DetectorParams
+from pipeline.progress import Progress
 from pipeline.vision.offline import load_weights, offline_ultralytics
 
 WEIGHTS_FILE = "weights.safetensors"
@@ -54,9 +56,49 @@ def scratch_dataset(data_yaml: Path, scratch: Path) -> Path:
     return scratch / "data.yaml"
 
 
-def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path) -> dict:
+class TrainingProgress:
+    """ultralytics trainer callbacks that report through :class:`pipeline.progress.Progress`
+    (ultralytics itself runs with ``verbose=False``): the batches of each epoch and the
+    epochs done (validation included), each with its rate and time left, at most every 30 s.
+    They only read the trainer's counters: no random numbers drawn, no training state touched."""
+
+    def __init__(self, log: Callable[[str], None], epochs: int, clock: Callable[[], float] | None = None):
+        self._log = log
+        self._clock = {} if clock is None else {"clock": clock}
+        self.epochs = Progress(epochs, "detector", log, unit="epoch", **self._clock)
+        self.batches: Progress | None = None
+
+    def attach(self, model: Any) -> None:
+        model.add_callback("on_train_epoch_start", self.on_train_epoch_start)
+        model.add_callback("on_train_batch_end", self.on_train_batch_end)
+        model.add_callback("on_train_epoch_end", self.on_train_epoch_end)
+        model.add_callback("on_fit_epoch_end", self.on_fit_epoch_end)
+        model.add_callback("on_train_end", self.on_train_end)
+
+    def on_train_epoch_start(self, trainer: Any) -> None:
+        # an epoch restarted (ultralytics' out-of-memory or NaN recovery) starts a new count
+        self.batches = Progress(len(trainer.train_loader), f"detector epoch {trainer.epoch + 1}/{trainer.epochs}",
+                                self._log, unit="batch", final=False, **self._clock)
+
+    def on_train_batch_end(self, trainer: Any) -> None:
+        if self.batches is not None:
+            self.batches.update()
+
+    def on_train_epoch_end(self, trainer: Any) -> None:
+        self.batches = None
+
+    def on_fit_epoch_end(self, trainer: Any) -> None:     # after the epoch's validation
+        self.epochs.reached(trainer.epoch + 1, trainer.epochs)
+
+    def on_train_end(self, trainer: Any = None) -> None:   # also early stopping (patience)
+        self.epochs.close()
+
+
+def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path,
+                   log: Callable[[str], None] = lambda s: None) -> dict:
     """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best"}`` where
-    ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val)."""
+    ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val).
+    ``log`` gets the training's progress (:class:`TrainingProgress`)."""
     offline_ultralytics()
     from ultralytics import YOLO
 
@@ -67,6 +109,8 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
         extra["pretrained"] = str(load_weights(params.weights))
     data_yaml = scratch_dataset(data_yaml, run_dir.with_name(run_dir.name + "_dataset"))
     model = YOLO(params.model, task="segment")
+    progress = TrainingProgress(log, params.epochs)
+    progress.attach(model)
     start = time.perf_counter()
     model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
                 nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,
@@ -75,6 +119,7 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
                 close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
                 project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
                 verbose=False, **extra)
+    progress.on_train_end()
     best = run_dir / "weights" / "best.pt"
     if not best.is_file():
         raise DetectorError(f"{run_dir}: training wrote no best.pt")

@@ -33,7 +33,7 @@ def detector_flow(data_yaml: str, params: DetectorParams, seed: int, run_dir: st
         raise ConfigError(f"{data.parent}: the train and val splits need images, found {images}")
     logger.info("training %s on %d images (imgsz %d, %d epochs, %s)", params.model, images["train"],
                 params.imgsz, params.epochs, params.device)
-    trained = train_detector(data, params, seed, Path(run_dir))
+    trained = train_detector(data, params, seed, Path(run_dir), log=logger.info)
     best = Path(trained["best"])
     export_detector(best, params, data, Path(out))
     scores = {split: evaluate_detector(best, data, params, split, Path(run_dir).with_name(f"val_{split}"))

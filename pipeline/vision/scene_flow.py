@@ -22,6 +22,7 @@ from pipeline.errors import AssemMateError, ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.vision import ScenesParams
+from pipeline.progress import Progress
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
 from pipeline.vision.dataset import SPLITS, data_yaml, make_layout, plan_scenes, render_scene
 from pipeline.vision.enhance import enhance
@@ -103,7 +104,7 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, par
     render = functools.partial(render_chunk, classes=classes, objects_dir=objects_dir, params=params, out=out)
     try:
         done = fan_out(render, chunks, parallel, params.workers, retries=params.retries, reset=reset_studio,
-                       progress=lambda n, total: logger.info("%d/%d scene tasks", n, total))
+                       progress=Progress(len(chunks), "scenes", logger.info, unit="task").reached)
     except AssemMateError:
         raise
     except Exception as e:   # a SAPIEN error or a crashed worker, after its retries
