@@ -87,16 +87,18 @@ def default_model_dir() -> str:
 
 def cmd_ask(args: argparse.Namespace) -> int:
     from pipeline.alignment.checkpoint import load_qa_model
-    from pipeline.graphs.graph import KnowledgeGraph
     from pipeline.io import atomic_write_json
     from pipeline.metrics import accuracy, nlcs, weighted_jaccard
     from pipeline.qa.files import read_questions
+    from pipeline.user_graph import load_user_graph
 
     if bool(args.questions) == bool(args.question):
         raise ConfigError("give either a question or --questions QA.json (with --out PRED.json)")
     if args.questions and not args.out:
         raise ConfigError("--questions needs --out PRED.json")
-    graph = KnowledgeGraph.load(args.graph)
+    graph, warnings = load_user_graph(args.graph)   # a graph made elsewhere: quirks repaired, one line each
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     items = read_questions(args.questions) if args.questions else [{"input": args.question, "output": None}]
     engine = load_qa_model(args.model or default_model_dir(), args.device)
     engine.prepare(graph)
@@ -143,7 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "[{\"input\", \"prediction\", \"output\", \"seconds\"}] to --out, printing "
                                    "Acc, nLCS and wJaccard when gold answers are given.")
     p.add_argument("question", nargs="?", help="one question to answer")
-    p.add_argument("--graph", required=True, metavar="GRAPH.json", help="the graph (may be new: embedded inductively)")
+    p.add_argument("--graph", required=True, metavar="GRAPH.json",
+                   help="the graph (may be new: embedded inductively; a graph made elsewhere may have quirks: "
+                        "each repaired or ignored one is a warning line on stderr, see docs/qa-model.md)")
     p.add_argument("--questions", metavar="QA.json", help="a QA file of questions")
     p.add_argument("--out", metavar="PRED.json", help="where to write the predictions (with --questions)")
     p.add_argument("--model", default=None, metavar="DIR",

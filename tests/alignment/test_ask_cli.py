@@ -65,7 +65,8 @@ def test_ask_one_question_prints_the_engine_answer(model_dir, graph_file, tiny_q
 @pytest.mark.parametrize("content, message", [
     ("{not json", "not a valid UTF-8 JSON"),
     ('{"product": "X"}', "'triples' must be a non-empty list"),
-    ('{"product": "X", "triples": [["X", "has_step", "X_Step1"], ["X_Step1", "flies_to", "Moon"]]}', "flies_to"),
+    # a graph made elsewhere has its quirks repaired (tests/graphs/test_user_graph.py); one with no steps cannot be
+    ('{"product": "X", "triples": [["Valve", "hastype", "graspable"]]}', "no steps"),
 ])
 def test_ask_bad_graph_is_one_clear_line(model_dir, tmp_path, capsys, content, message):
     bad = tmp_path / "bad.json"
@@ -92,3 +93,56 @@ def test_ask_bad_qa_file_is_one_clear_line(model_dir, graph_file, tmp_path, caps
 def test_ask_without_a_trained_model(graph_file, tmp_path, capsys):
     assert main(["ask", "--graph", str(graph_file), "--model", str(tmp_path / "none"), "What?"]) == 1
     assert "dvc repro" in capsys.readouterr().err
+
+
+def quirky(tiny_graph) -> dict:
+    """The tiny graph as another tool might write it: an operation without acts_on, a graspable
+    tool that is also another operation's `at` place, an unknown relation, a duplicate triple
+    and a dangling step (names the model knows, so nothing needs embedding)."""
+    p = tiny_graph.product
+    triples = [list(t) for t in tiny_graph.triples if t != (f"{p}_Operation1_1", "acts_on", "Valve_Body")]
+    triples[triples.index([f"{p}_Operation1_2", "at", "Workbench"])] = [f"{p}_Operation1_2", "at", "Hex_Key_Wrench"]
+    triples += [[f"{p}_Operation2_1", "flies_to", "Workbench"], list(tiny_graph.triples[0]),
+                [f"{p}_Step2", "next", f"{p}_Step9"]]
+    return {"product": p, "triples": triples}
+
+
+def test_a_quirky_graph_runs_the_whole_answer_path(tiny_bert_dir, tiny_qa):
+    from pipeline.alignment.checkpoint import build_qa_model
+    from pipeline.alignment.inference import QAEngine
+    from pipeline.encoders.link_prediction import to_graph_data
+    from pipeline.user_graph import user_graph_from_dict
+
+    tiny, dictionary, semantic, records = tiny_qa
+    graph, warnings = user_graph_from_dict(quirky(tiny), "quirky.json")
+    assert len(warnings) == 5
+    assert to_graph_data(graph).edge_index.shape[1] == len(graph.triples)
+    torch.manual_seed(1)
+    model, inputs = build_qa_model(align_params(tiny_bert_dir), dictionary, semantic)
+    op = f"{graph.product}_Operation1_1"
+    example = inputs.example(graph, f"What does {op} act on?")
+    batch = inputs.collate([example], {graph.graph_id: graph}, model.config.decoder)
+    assert batch.node_features.shape[0] == len(graph.entities)
+    engine = QAEngine(model, inputs)
+    engine.prepare(graph)
+    for question in [f"What does {op} act on?", f"Where is {graph.product}_Operation1_2 done?",
+                     *(r["input"] for r in records)]:
+        answer = engine.answer(graph, question)
+        assert set(answer.entities) <= set(graph.entities)
+
+
+def test_ask_prints_one_warning_a_quirk_then_answers(model_dir, tiny_qa, tmp_path, capsys):
+    tiny, _, _, records = tiny_qa
+    path = tmp_path / "quirky.json"
+    path.write_text(json.dumps(quirky(tiny)))
+    assert main(["ask", "--graph", str(path), "--model", str(model_dir), records[0]["input"]]) == 0
+    out, err = capsys.readouterr()
+    warnings = [line for line in err.splitlines() if line.startswith("warning: ")]
+    assert all(line.startswith(f"warning: {path}: ") for line in warnings)
+    for quirk in ("acts_on; accepted", "plays both roles", "unknown relation", "duplicate", "no has_step"):
+        assert sum(quirk in line for line in warnings) == 1, (quirk, err)
+    assert len(warnings) == 5 and "Traceback" not in err
+    from pipeline.user_graph import load_user_graph
+
+    graph, _ = load_user_graph(path)
+    assert out.strip() == load_qa_model(model_dir).answer(graph, records[0]["input"]).prediction
