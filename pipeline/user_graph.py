@@ -32,7 +32,7 @@ from typing import Any
 
 from pipeline.errors import GraphError
 from pipeline.graphs import schema
-from pipeline.graphs.graph import KnowledgeGraph, Triple, infer_entity_types
+from pipeline.graphs.graph import KnowledgeGraph, Triple, infer_entity_types, read_graph_json
 
 OBJECT_ROLES = frozenset({"part", "tool", "workspace"})
 
@@ -43,14 +43,7 @@ def _show(triple: Triple) -> str:
 
 def load_user_graph(path: str | Path) -> tuple[KnowledgeGraph, list[str]]:
     """(graph, warnings) of a user's interchange file; :class:`GraphError` if unusable."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise GraphError(f"{path}: no such graph file") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise GraphError(f"{path}: not a valid UTF-8 JSON file ({e})") from None
-    return user_graph_from_dict(data, str(path))
+    return user_graph_from_dict(read_graph_json(path), str(path))
 
 
 def user_graph_from_dict(data: Any, source: str = "<graph>") -> tuple[KnowledgeGraph, list[str]]:

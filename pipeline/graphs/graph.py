@@ -165,14 +165,18 @@ class KnowledgeGraph:
 
     @classmethod
     def load(cls, path: str | Path) -> "KnowledgeGraph":
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise GraphError(f"{path}: no such graph file") from None
-        except (UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise GraphError(f"{path}: not a valid UTF-8 JSON file ({e})") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_graph_json(path), source=str(path))
+
+
+def read_graph_json(path: str | Path) -> Any:
+    """The parsed JSON of a graph file; :class:`GraphError` (one line) if missing or not JSON."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise GraphError(f"{path}: no such graph file") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise GraphError(f"{path}: not a valid UTF-8 JSON file ({e})") from None
 
 
 def _step_key(entity: str) -> tuple[int, str]:
