@@ -30,7 +30,7 @@ test-fast: setup  ## the unit tier only (no sim, no e2e; under 3 minutes on 2 co
 test-sim: setup  ## the sim tier: SAPIEN, ManiSkill/mplib, YOLO, gloo/torchrun, Dask, CLI subprocesses
 	$(PYTEST) -m sim
 
-test-e2e: setup  ## the e2e tier: `dvc repro` of whole stages in a scratch repository (minutes)
+test-e2e: setup  ## the e2e tier: scenarios in fresh clones, the whole pipeline at profiles/tiny.yaml (~8-10 min)
 	$(PYTEST) -m e2e
 
 lint: setup  ## ruff check (pyproject.toml [tool.ruff])

@@ -1,25 +1,36 @@
-"""End to end (slow): `dvc repro` in a fresh git repository holding the tracked files of this
-checkout (as in the working tree, so uncommitted edits are tested too).
+"""End to end (slow): whole DVC stages in fresh git clones of this checkout.
 
-Checks that the stages run from a clean checkout, reproduce the committed dvc.lock byte for
-byte (same seed -> same graphs and QA files), that a second `dvc repro` does nothing, and
-that a bad document fails the pipeline with a located message and no partial output
-(`dvc checkout` then restores the last good outputs). From the align test on, the clone runs
-past one process: two data-parallel align processes (torchrun, gloo) and a local Dask cluster
-for evaluate, scenes and grasp. Then the report stage, an experiment sweep with its diffs,
-a DVC remote that restores the run into a fresh clone, and adding a product
-(docs/add-a-product.md).
+Every test is a scenario of its own on a fresh clone (``git clone`` of a snapshot of the
+working tree, uncommitted edits included), so any one passes run alone
+(``pytest -m e2e -k NAME``). Apart from the first two (the default profile's data stages),
+the scenarios run at the committed tiny profile (``profiles/tiny.yaml``), applied the way a
+user applies a profile: ``dvc exp run $(assemmate profile tiny)``. The clones of a session
+share one DVC cache directory, so DVC's run-cache restores a stage that an earlier scenario
+already ran with the same command, dependencies and parameters instead of running it again
+(it does not restore stages with `cache: false` outputs: compare, scenes, detector, grasp,
+report): the tiny pipeline runs once a session, and later scenarios restore what they need.
+The stages of a session report to one Prefect server (as `make repro`'s does) instead of
+starting one each.
+
+The scenarios: the data stages reproduce the committed dvc.lock and a second `dvc repro` does
+nothing; a bad document fails with a located message and no partial output; an experiment
+sweep with its diffs; the whole tiny pipeline (QA, `assemmate ask`, the comparison, vision,
+grasping, the report page, then a DVC remote that restores the run into a fresh clone); adding
+a product (docs/add-a-product.md). Data-parallel align (torchrun) and the Dask task runner are
+the sim tier's (tests/distributed/, tests/alignment/test_training_data_parallel.py).
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
+import time
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -29,195 +40,276 @@ import yaml
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.e2e
+BIN = Path(sys.executable).parent
+ASSEMMATE = str(BIN / "assemmate")
 DATA_STAGES = ("ingest", "split", "qa")
+_PREFECT_API: dict[str, str] = {}    # the session's Prefect server (set by the prefect_server fixture)
 
 
 def run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
-    bindir = str(Path(sys.executable).parent)
-    env = {**os.environ, "PATH": bindir + os.pathsep + os.environ["PATH"], "DVC_NO_ANALYTICS": "1",
-           "PREFECT_HOME": str(cwd / ".prefect")}
+    """``cmd`` in ``cwd`` as a user's shell would run it there: the venv's tools on the PATH and
+    the clone's own ``pipeline`` package first on the import path (not this checkout's)."""
+    env = {**os.environ, "PATH": str(BIN) + os.pathsep + os.environ["PATH"], "DVC_NO_ANALYTICS": "1",
+           "PREFECT_HOME": str(cwd / ".prefect"), "PYTHONPATH": str(cwd),
+           # one torch thread a process: two threads on two busy cores spin (see the Makefile)
+           "OMP_NUM_THREADS": "1", **_PREFECT_API}
     proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
     if check and proc.returncode != 0:
-        raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+        raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout[-20000:]}\n{proc.stderr[-20000:]}")
     return proc
 
 
-@pytest.fixture(scope="module")
-def clone(tmp_path_factory) -> Path:
-    """A new git repository with the working-tree copies of every tracked file."""
-    dest = tmp_path_factory.mktemp("clone") / "repo"
-    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.split(b"\0")
-    for name in filter(None, files):
-        src = REPO / name.decode()
-        if src.is_file():
-            (dest / name.decode()).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / name.decode())
+def profile(name: str, cwd: Path) -> list[str]:
+    """``$(assemmate profile NAME)``: the profile's ``-S key=value`` flags, word-split."""
+    return run([ASSEMMATE, "profile", name], cwd).stdout.split()
+
+
+def exp_run_tiny(cwd: Path, *targets: str) -> subprocess.CompletedProcess:
+    """``dvc exp run $(assemmate profile tiny) [TARGET...]`` in the workspace."""
+    return run(["dvc", "exp", "run", *profile("tiny", cwd), *targets], cwd)
+
+
+def repro_tiny(cwd: Path, *targets: str) -> subprocess.CompletedProcess:
+    """The tiny profile applied with a one-stage experiment (``dvc exp run $(assemmate profile
+    tiny) ingest``), then ``dvc repro [TARGET...]``: for scenarios whose stages the run-cache
+    restores (through align). (DVC 3.67's `dvc exp run` fails restoring a stage whose dependency is a file
+    inside a directory output, data/qa/train.json, when the committed dvc.lock's directory
+    object is not in the cache; `dvc repro` restores it.)"""
+    exp_run_tiny(cwd, "ingest")
+    return run(["dvc", "repro", *targets], cwd)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def prefect_server(tmp_path_factory) -> Iterator[None]:
+    """One Prefect API server on loopback for every stage of the session (as
+    scripts/with_prefect_server.sh starts one for `make repro`): without it every stage
+    starts and stops a temporary server of its own, ~10 s a stage."""
+    home = tmp_path_factory.mktemp("prefect")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "PREFECT_HOME": str(home), "PREFECT_SERVER_ANALYTICS_ENABLED": "false",
+           "PREFECT_UI_ENABLED": "false", "DO_NOT_TRACK": "1", "PREFECT_SERVER_LOGGING_LEVEL": "WARNING"}
+    env.pop("PREFECT_API_URL", None)
+    with open(home / "server.log", "wb") as log:
+        server = subprocess.Popen([str(BIN / "prefect"), "server", "start", "--host", "127.0.0.1", "--port",
+                                   str(port), "--no-services"], env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/health", timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                pass
+            if server.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"the Prefect server did not start: {(home / 'server.log').read_text()[-2000:]}")
+            time.sleep(0.5)
+        _PREFECT_API["PREFECT_API_URL"] = f"http://127.0.0.1:{port}/api"
+        yield
+    finally:
+        _PREFECT_API.clear()
+        server.terminate()
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.kill()
+
+
+@pytest.fixture(scope="session")
+def snapshot(tmp_path_factory) -> Path:
+    """A git repository holding the working tree of this checkout as one commit: its tracked
+    files and the untracked ones git does not ignore, as they are now."""
+    dest = tmp_path_factory.mktemp("snapshot") / "repo"
+    listed = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=REPO,
+                            capture_output=True, check=True).stdout.split(b"\0")
+    for name in filter(None, (n.decode() for n in listed)):
+        if (REPO / name).is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / name, dest / name)
     run(["git", "init", "-q"], dest)
     run(["git", "add", "-A"], dest)
-    run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "clone"], dest)
+    run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "snapshot"], dest)
     return dest
 
 
-@contextlib.contextmanager
-def restored(root: Path, names: tuple[str, ...] = ("params.yaml", "dvc.lock", "reports")) -> Iterator[None]:
-    """Put these files and directories back as they were (then `dvc checkout` the cached
-    outputs): for tests that run experiments on the clone's state."""
-    saved = {p: p.read_bytes() for name in names
-             for p in ([root / name] if (root / name).is_file() else (root / name).rglob("*")) if p.is_file()}
-    try:
-        yield
-    finally:
-        for name in names:
-            if (root / name).is_dir():
-                shutil.rmtree(root / name)
-        for path, data in saved.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_bytes(data)
-        run(["dvc", "checkout", "--force"], root)
+@pytest.fixture(scope="session")
+def dvc_cache(tmp_path_factory) -> Path:
+    """The session's one DVC cache (objects and run-cache), shared by every clone."""
+    return tmp_path_factory.mktemp("dvc-cache")
 
 
-def lock_entries(path: Path) -> dict:
-    stages = yaml.safe_load(path.read_text())["stages"]
-    return {s: stages[s] for s in DATA_STAGES if s in stages}
+@pytest.fixture
+def clone(snapshot, dvc_cache, tmp_path) -> Path:
+    """A fresh ``git clone`` of the snapshot, its DVC cache the session's."""
+    dest = tmp_path / "repo"
+    run(["git", "clone", "-q", str(snapshot), str(dest)], tmp_path)
+    run(["git", "config", "user.name", "t"], dest)
+    run(["git", "config", "user.email", "t@t"], dest)
+    run(["dvc", "cache", "dir", "--local", str(dvc_cache)], dest)
+    return dest
 
 
-def test_repro_from_clean_clone_reproduces_lock_and_is_idempotent(clone):
-    committed = lock_entries(clone / "dvc.lock")
-    run(["dvc", "repro", "qa", "graph_encoder"], clone)
+def metrics_files(root: Path) -> set[str]:
+    shown = json.loads(run(["dvc", "metrics", "show", "--json"], root).stdout)
+    return {f for rev in shown.values() for f in rev.get("data", {})}
+
+
+def png(path: Path) -> bool:
+    return path.read_bytes()[:4] == b"\x89PNG"
+
+
+# -- the default profile's data stages ----------------------------------------------------
+
+
+def test_data_stages_reproduce_the_committed_lock_and_a_second_repro_does_nothing(clone):
+    """ingest, split and qa at the default profile from a clean clone: the same code, params
+    and documents give byte-identical outputs (the committed dvc.lock's md5s)."""
+    def entries(lock: Path, key: str) -> dict:
+        stages = yaml.safe_load(lock.read_text())["stages"]
+        if key == "outs":
+            return {s: sorted((o["path"], o["md5"]) for o in stages[s]["outs"]) for s in DATA_STAGES}
+        return {s: stages[s].get(key) for s in DATA_STAGES}
+
+    committed_params, committed_outs = entries(clone / "dvc.lock", "params"), entries(clone / "dvc.lock", "outs")
+    first = run(["dvc", "repro", "--no-run-cache", "qa"], clone)       # really run, not restored
+    assert all(f"Running stage '{s}'" in first.stdout for s in DATA_STAGES)
     assert (clone / "data" / "graphs" / "CV01S.json").is_file()
     assert (clone / "data" / "qa" / "train.json").is_file()
-    # same code + params + inputs -> byte-identical data outputs (the lock holds their md5s)
-    assert lock_entries(clone / "dvc.lock") == committed
-    # structural embeddings for every graph, random graphs included
-    graph_ids = {p.stem for d in ("graphs", "subgraphs", "random_graphs") for p in (clone / "data" / d).glob("*.json")}
-    embedded = {p.stem for p in (clone / "data" / "embeddings" / "structural").glob("*.safetensors")}
-    assert graph_ids == embedded
-    assert (clone / "models" / "graph_encoder" / "model.safetensors").is_file()
-    again = run(["dvc", "repro", "qa", "graph_encoder"], clone)
-    assert "Running stage" not in again.stdout
+    assert entries(clone / "dvc.lock", "params") == committed_params, \
+        "the committed dvc.lock predates params.yaml: run `dvc repro qa` and commit dvc.lock"
+    assert entries(clone / "dvc.lock", "outs") == committed_outs
+    again = run(["dvc", "repro", "qa"], clone)
+    assert "Running stage" not in again.stdout and "is cached" not in again.stdout
     metrics = run(["dvc", "metrics", "show", "--json"], clone).stdout
-    assert "pairs" in metrics and "graspable_per_family" in metrics and "link_prediction" in metrics
+    assert "pairs" in metrics and "graspable_per_family" in metrics
 
 
-def test_align_and_evaluate_then_ask(clone):
-    """A short alignment run (few pairs, one epoch) in two data-parallel processes, evaluate
-    on a local Dask cluster, then `assemmate ask` with the trained model on a graph written
-    by hand."""
-    params = yaml.safe_load((clone / "params.yaml").read_text())
-    params["align"].update(train_pairs=64, epochs=1)
-    # from here on: torchrun for align; evaluate, scenes and grasp on a local Dask cluster
-    params["parallel"].update(align_processes=2, task_runner="dask", dask_workers=2)
-    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    run(["dvc", "repro", "evaluate"], clone)
-    align = json.loads((clone / "reports" / "align.json").read_text())
-    assert align["processes"] == 2 and align["train_pairs"] > 0
-    assert (clone / "models" / "qa").is_dir()
-    metrics = yaml.safe_load((clone / "reports" / "qa_metrics.json").read_text())
+def test_bad_document_fails_without_partial_output(clone):
+    run(["dvc", "repro", "ingest"], clone)
+    before = (clone / "data" / "graphs" / "CV01S.json").read_bytes()
+    bad = clone / "data" / "documents" / "ZZ01S.md"
+    text = (clone / "data" / "documents" / "CV01S.md").read_text(encoding="utf-8")
+    bad.write_text(text.replace("Product: CV01S", "Product: ZZ01S").replace("| 1.2 | place |", "| 1.2 | smash |"),
+                   encoding="utf-8")
+    proc = run(["dvc", "repro", "ingest"], clone, check=False)
+    assert proc.returncode != 0
+    output = proc.stdout + proc.stderr
+    assert "ZZ01S.md:" in output and "unknown action 'smash'" in output
+    assert "Traceback" not in output
+    # DVC removes a stage's outputs before running it; the failed stage adds nothing
+    assert not (clone / "data" / "graphs").exists()
+    assert not list((clone / "data").glob(".*.tmp"))  # no temporary leftovers
+    bad.unlink()
+    run(["dvc", "checkout", "ingest"], clone)  # the last good outputs come back from the cache
+    assert (clone / "data" / "graphs" / "CV01S.json").read_bytes() == before
+
+
+def test_experiment_sweep_then_show_and_diff(clone):
+    """`dvc exp run -S` twice (a sweep of qa.train_pairs), `dvc exp show`, then the metrics
+    and params of the two experiments side by side."""
+    for pairs in (300, 400):
+        run(["dvc", "exp", "run", "-n", f"pairs-{pairs}", "-S", f"qa.train_pairs={pairs}", "qa"], clone)
+    shown = run(["dvc", "exp", "show", "--json"], clone).stdout
+    assert "pairs-300" in shown and "pairs-400" in shown
+    metrics = json.loads(run(["dvc", "metrics", "diff", "pairs-300", "pairs-400", "--json"], clone).stdout)
+    assert metrics["reports/qa.json"]["pairs.train"] == {"old": 300, "new": 400, "diff": 100}
+    params = json.loads(run(["dvc", "params", "diff", "pairs-300", "pairs-400", "--json"], clone).stdout)
+    changed = params["params.yaml"]["qa.train_pairs"]
+    assert (changed["old"], changed["new"]) == (300, 400)
+    assert set(params["params.yaml"]) == {"qa.train_pairs"}
+    assert "changed" not in run(["dvc", "status", "qa"], clone).stdout    # the workspace holds pairs-400
+
+
+# -- the whole pipeline at the tiny profile -------------------------------------------------
+
+
+def check_encoders_and_qa(root: Path) -> None:
+    # structural embeddings for every graph, random graphs included
+    graph_ids = {p.stem for d in ("graphs", "subgraphs", "random_graphs") for p in (root / "data" / d).glob("*.json")}
+    embedded = {p.stem for p in (root / "data" / "embeddings" / "structural").glob("*.safetensors")}
+    assert graph_ids == embedded
+    assert (root / "models" / "graph_encoder" / "model.safetensors").is_file()
+    align = json.loads((root / "reports" / "align.json").read_text())
+    assert align["processes"] == 1 and align["train_pairs"] == 32
+    assert (root / "models" / "qa").is_dir()
+    metrics = json.loads((root / "reports" / "qa_metrics.json").read_text())
     for name in ("test", "random"):
         m = metrics[name]
         assert {"accuracy", "nlcs", "wjaccard", "context_tokens", "seconds_per_question",
                 "accuracy_by_category"} <= set(m)
         assert m["context_tokens"] <= 125 and m["questions"] > 0
-    predictions = yaml.safe_load((clone / "reports" / "predictions" / "test.json").read_text())
+    predictions = json.loads((root / "reports" / "predictions" / "test.json").read_text())
     assert {"input", "prediction", "output", "seconds"} <= set(predictions[0])
-    graph = clone / "docs" / "examples" / "HW01S.json"      # written by hand, new part names
-    proc = run([str(Path(sys.executable).parent / "assemmate"), "ask", "--graph", str(graph),
-                "What does HW01S_Operation2_1 act on?"], clone)
-    answer = proc.stdout.strip()     # a one-epoch model need not be right, but names only graph entities
-    entities = {e for t in yaml.safe_load(graph.read_text())["triples"] for e in (t[0], t[2])}
+    graph = root / "docs" / "examples" / "HW01S.json"      # written by hand, new part names
+    answer = run([ASSEMMATE, "ask", "--graph", str(graph), "What does HW01S_Operation2_1 act on?"], root).stdout.strip()
+    # a one-epoch model need not be right, but names only graph entities
+    entities = {e for t in json.loads(graph.read_text())["triples"] for e in (t[0], t[2])}
     assert not answer or set(answer.split(", ")) <= entities
 
 
-def test_comparison_stages_write_the_report(clone):
-    """Baselines, ablations and the report on a tiny budget: every method gets figures,
-    `dvc metrics show` lists them, and the markdown's plots exist."""
-    params = yaml.safe_load((clone / "params.yaml").read_text())
-    params["align"].update(train_pairs=64, epochs=1)
-    params["comparison"].update(train_pairs=24, test_questions=16, random_questions=16)
-    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    run(["dvc", "repro", "compare"], clone)
-    report = json.loads((clone / "reports" / "comparison.json").read_text())
+def check_comparison(root: Path, params: dict) -> None:
+    """Baselines, ablations and the report: every method gets figures, the markdown's plots exist."""
+    report = json.loads((root / "reports" / "comparison.json").read_text())
     assert set(report["methods"]) == {"ours", "ours_budget", "text_triple", "text_triple_lora", "document",
                                       "document_lora"}
     assert set(report["ablations"]) == set(params["comparison"]["ablations"])
     for name, m in report["methods"].items():
-        assert m["test"]["questions"] == 16 and m["test"]["context_tokens"] > 0, name
-    assert report["methods"]["text_triple"]["test"]["context_tokens"] > report["methods"]["ours"]["test"][
-        "context_tokens"]
-    assert report["methods"]["document"]["random"] is None             # no document for a random graph
+        assert m["test"]["questions"] == params["comparison"]["test_questions"], name
+        assert m["test"]["context_tokens"] > 0, name
+    methods = report["methods"]
+    assert methods["text_triple"]["test"]["context_tokens"] > methods["ours"]["test"]["context_tokens"]
+    assert methods["document"]["random"] is None             # no document for a random graph
     assert set(report["random_by_level"]["ours"]) == {"step", "operation"}
-    assert report["ablations"]["no_relation"]["test"]["context_tokens"] < report["ablations"]["full"]["test"][
-        "context_tokens"]
-    markdown = (clone / "reports" / "comparison.md").read_text()
-    for png in re.findall(r"\]\(([^)]+\.png)\)", markdown):
-        assert (clone / "reports" / png).read_bytes()[:4] == b"\x89PNG"
-    shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
-    files = {f for rev in shown.values() for f in rev.get("data", {})}
-    assert {"reports/comparison.json", "reports/comparison/baselines/document_lora.json",
-            "reports/comparison/ablations/no_entity.json"} <= files
+    ablations = report["ablations"]
+    assert ablations["no_relation"]["test"]["context_tokens"] < ablations["full"]["test"]["context_tokens"]
+    markdown = (root / "reports" / "comparison.md").read_text()
+    images = re.findall(r"\]\(([^)]+\.png)\)", markdown)
+    assert images and all(png(root / "reports" / image) for image in images)
 
 
-def test_vision_stages_render_scenes_and_train_the_detector_offline(clone):
-    """objects -> scenes (two Dask workers) -> detector (one tiny epoch) from the clone."""
-    params = yaml.safe_load((clone / "params.yaml").read_text())
-    params["scenes"].update(scenes=3, views_per_scene=2, objects_per_scene=8, val_fraction=0.34,
-                            test_fraction=0.34, workers=2, scenes_per_task=1, enhanced_examples=1)
-    params["detector"].update(epochs=1, imgsz=64, batch=4, workers=0)
-    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    run(["dvc", "repro", "detector"], clone)
-    scenes = json.loads((clone / "reports" / "scenes.json").read_text())
-    assert scenes["images"] == 6 and scenes["images_by_split"] == {"train": 2, "val": 2, "test": 2}
+def check_vision(root: Path) -> None:
+    """objects -> scenes (two render processes) -> detector (one tiny epoch), offline."""
+    scenes = json.loads((root / "reports" / "scenes.json").read_text())
+    assert scenes["images"] == 4 and scenes["images_by_split"] == {"train": 2, "val": 1, "test": 1}
     assert scenes["workers_seen"] == 2 and scenes["labelled_objects"] > 0
-    data = clone / "data" / "scenes"
+    data = root / "data" / "scenes"
     assert len(list((data / "yolo" / "labels" / "train").glob("*.txt"))) == 2
-    assert len(list((data / "annotations").glob("*.json"))) == 3
-    assert (clone / "reports" / "scenes" / "example_0.png").read_bytes()[:4] == b"\x89PNG"
-    detector = json.loads((clone / "reports" / "detector.json").read_text())
+    assert len(list((data / "annotations").glob("*.json"))) == 4
+    assert png(root / "reports" / "scenes" / "example_0.png")
+    detector = json.loads((root / "reports" / "detector.json").read_text())
     assert 0.0 <= detector["mask_map50"] <= 1.0 and detector["scored_split"] == "test"
-    assert (clone / "models" / "detector" / "weights.safetensors").is_file()
-    assert (clone / "reports" / "detector_curve.csv").read_text().startswith("epoch,")
-    shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
-    files = {f for rev in shown.values() for f in rev.get("data", {})}
-    assert {"reports/scenes.json", "reports/detector.json", "reports/objects.json"} <= files
-    # training wrote nothing into its input (data/scenes): every stage is still up to date
-    assert "changed" not in run(["dvc", "status", "detector"], clone).stdout
+    assert (root / "models" / "detector" / "weights.safetensors").is_file()
+    assert (root / "reports" / "detector_curve.csv").read_text().startswith("epoch,")
 
 
-def test_grasp_stage_runs_episodes_from_the_qa_answers(clone):
-    """grasp after the vision and evaluate stages above: a single- and a multi-hop case,
-    one run each, every (planner, perception) setting, on two Dask workers."""
-    params = yaml.safe_load((clone / "params.yaml").read_text())
-    params["grasp"].update(max_grasps_per_target=2, workers=2, frame_strips=1)
-    # the clone's tiny QA model rarely names an object of its one test scene: gold answers
-    params["grasp"]["cases"].update(single=1, multi=1, runs=1, answers="gold")
-    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    run(["dvc", "repro", "grasp"], clone)
-    metrics = json.loads((clone / "reports" / "grasp_metrics.json").read_text())
+def check_grasp(root: Path) -> None:
+    """Grasp episodes from the QA answers: a single- and a multi-hop case, one run each, every
+    (planner, perception) setting."""
+    metrics = json.loads((root / "reports" / "grasp_metrics.json").read_text())
     assert set(metrics["settings"]) == {"geometric/ground_truth", "geometric/detector", "oracle/ground_truth"}
     for name, setting in metrics["settings"].items():
-        assert setting["all"]["episodes"] >= 1
-        if name.endswith("ground_truth"):    # the clone's one-epoch detector may see nothing at all
+        assert setting["all"]["episodes"] == 2, name           # one case a kind, one run each
+        if name.endswith("ground_truth"):    # the one-epoch detector may see nothing at all
             assert setting["all"]["grasp_operations"] >= 1 and 0.0 <= setting["all"]["grasp_success"] <= 1.0
     assert 0.0 <= metrics["oracle/ground_truth/single/opr"] <= 1.0
-    episodes = json.loads((clone / "reports" / "grasp" / "episodes.json").read_text())
+    episodes = json.loads((root / "reports" / "grasp" / "episodes.json").read_text())
     assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values())
-    strips = list((clone / "reports" / "grasp").glob("*.png"))
-    assert strips and strips[0].read_bytes()[:4] == b"\x89PNG"
-    shown = json.loads(run(["dvc", "metrics", "show", "--json"], clone).stdout)
-    assert "reports/grasp_metrics.json" in {f for rev in shown.values() for f in rev.get("data", {})}
+    strips = list((root / "reports" / "grasp").glob("*.png"))
+    assert strips and png(strips[0])
 
 
-def test_report_stage_writes_a_self_contained_page(clone):
-    """The report after every stage above: an offline page, its Markdown, the plots as PNG."""
-    run(["dvc", "repro", "report"], clone)
-    reports = clone / "reports"
+def check_report(root: Path) -> None:
+    """The report after every stage: an offline page, its Markdown, the plots as PNG."""
+    reports = root / "reports"
     page = (reports / "index.html").read_text(encoding="utf-8")
     sources = re.findall(r'<img[^>]*\bsrc="([^"]+)"', page)
     assert len(sources) >= 8 and all(s.startswith("data:image/png;base64,") for s in sources)
     assert not re.search(r'(src|href)="(https?:)?//', page)          # opens offline
     readme = (reports / "README.md").read_text(encoding="utf-8")
     for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme):
-        assert (reports / image).read_bytes()[:4] == b"\x89PNG", image
+        assert png(reports / image), image
     plots = {p.name for p in (reports / "plots").glob("*.png")}
     assert {"align_curve.png", "graph_encoder_loss.png", "detector_curve.png",
             "comparison_plots_scores.png"} <= plots
@@ -225,39 +317,25 @@ def test_report_stage_writes_a_self_contained_page(clone):
                     "## Comparison", "## Scenes and detector", "## Grasping", "## Plots"):
         assert section in readme
     assert "| align | `" in readme and "| grasp | `" in readme          # lock hashes, stage by stage
-    assert "`align.train_pairs` | null | 64" in readme                  # params off the committed ones
+    assert "`align.train_pairs` | null | 32" in readme                  # params off the committed ones
     assert "enhanced_0.png" in readme
 
 
-def test_experiment_sweep_then_show_and_diff(clone):
-    """`dvc exp run -S` twice (a sweep of qa.train_pairs), `dvc exp show`, then the metrics
-    and params of the two experiments side by side; the workspace is restored after."""
-    with restored(clone):
-        for pairs in (300, 400):
-            run(["dvc", "exp", "run", "-n", f"pairs-{pairs}", "-S", f"qa.train_pairs={pairs}", "qa"], clone)
-        shown = run(["dvc", "exp", "show", "--json"], clone).stdout
-        assert "pairs-300" in shown and "pairs-400" in shown
-        metrics = json.loads(run(["dvc", "metrics", "diff", "pairs-300", "pairs-400", "--json"], clone).stdout)
-        assert metrics["reports/qa.json"]["pairs.train"] == {"old": 300, "new": 400, "diff": 100}
-        params = json.loads(run(["dvc", "params", "diff", "pairs-300", "pairs-400", "--json"], clone).stdout)
-        assert params["params.yaml"]["qa.train_pairs"]["new"] == 400
-        assert set(params["params.yaml"]) == {"qa.train_pairs"}
-    assert "changed" not in run(["dvc", "status", "qa"], clone).stdout
-
-
-def test_remote_push_then_pull_restores_the_run_in_a_fresh_clone(clone, tmp_path):
-    """`dvc push` to a local remote, commit the lock, `git clone` + `dvc pull` elsewhere:
-    models, predictions and reports come back byte for byte and nothing needs a rerun."""
+def check_remote_round_trip(clone: Path, tmp_path: Path) -> None:
+    """`dvc push` to a local remote, commit the lock, `git clone` + `dvc pull` elsewhere (a
+    cache of its own): models, predictions and reports come back byte for byte and nothing
+    needs a rerun."""
     remote = tmp_path / "remote"
     run(["dvc", "remote", "add", "--local", "--default", "storage", str(remote)], clone)
     run(["dvc", "push"], clone)
     run(["git", "add", "-A"], clone)
-    run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "the run"], clone)
+    run(["git", "commit", "-qm", "the run"], clone)
     fresh = tmp_path / "fresh"
     run(["git", "clone", "-q", str(clone), str(fresh)], tmp_path)
     run(["dvc", "remote", "add", "--local", "--default", "storage", str(remote)], fresh)
     run(["dvc", "pull"], fresh)
-    for rel in ("models/qa", "models/detector", "models/graph_encoder", "reports/predictions", "reports/grasp"):
+    for rel in ("models/qa", "models/detector", "models/graph_encoder", "reports/predictions", "reports/grasp",
+                "data/scenes"):
         files = sorted(p.relative_to(clone) for p in (clone / rel).rglob("*") if p.is_file())
         assert files, rel
         for f in files:
@@ -267,48 +345,55 @@ def test_remote_push_then_pull_restores_the_run_in_a_fresh_clone(clone, tmp_path
     assert "up to date" in run(["dvc", "status"], fresh).stdout
 
 
+def test_tiny_profile_runs_every_stage_then_a_remote_restores_it(clone, tmp_path):
+    """`dvc exp run $(assemmate profile tiny)`: every stage of dvc.yaml runs, through the
+    report; a second `dvc repro` does nothing. Then the outputs stage by stage: encoders and
+    QA (and `assemmate ask` on a graph written by hand), the comparison, vision, grasping and
+    the report page; last the run through a DVC remote into a fresh clone."""
+    exp_run_tiny(clone)
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    assert params["align"]["train_pairs"] == 32 and params["scenes"]["scenes"] == 4     # the profile applied
+    stages = set(run(["dvc", "stage", "list", "--name-only"], clone).stdout.split())
+    assert {"ingest", "align", "baseline@document_lora", "ablate@softmax", "compare", "grasp", "report"} <= stages
+    assert set(yaml.safe_load((clone / "dvc.lock").read_text())["stages"]) == stages
+    again = run(["dvc", "repro"], clone)
+    assert "Running stage" not in again.stdout and "is cached" not in again.stdout
+    assert "up to date" in run(["dvc", "status"], clone).stdout
+    check_encoders_and_qa(clone)
+    check_comparison(clone, params)
+    check_vision(clone)
+    check_grasp(clone)
+    check_report(clone)
+    files = metrics_files(clone)
+    assert {"reports/ingest.json", "reports/graph_encoder.json", "reports/qa_metrics.json", "reports/comparison.json",
+            "reports/comparison/baselines/document_lora.json", "reports/comparison/ablations/no_entity.json",
+            "reports/objects.json", "reports/scenes.json", "reports/detector.json",
+            "reports/grasp_metrics.json"} <= files
+    assert "link_prediction" in run(["dvc", "metrics", "show", "--json"], clone).stdout
+    # here, not a scenario of its own: DVC's run-cache does not restore the stages with
+    # `cache: false` outputs (compare, scenes, detector, grasp, report), so another clone reruns them
+    check_remote_round_trip(clone, tmp_path)
+
+
 def test_add_a_product_then_retrain_and_ask(clone):
-    """docs/add-a-product.md on the clone: the new sheet validates, becomes a training graph
+    """docs/add-a-product.md on a tiny run: the new sheet validates, becomes a training graph
     with subgraphs and QA pairs, DVC marks the models for retraining, and the trained model
     already answers about the new graph with its entities."""
+    repro_tiny(clone, "align")
     doc = clone / "data" / "documents" / "CVK08S.md"
-    assemmate = str(Path(sys.executable).parent / "assemmate")
-    with restored(clone, ("params.yaml", "dvc.lock", "reports", "data/documents")):
-        shutil.copyfile(clone / "docs" / "examples" / "CVK08S.md", doc)
-        assert "ok (CVK08S:" in run([assemmate, "validate", str(doc)], clone).stdout
-        run(["dvc", "repro", "qa"], clone)
-        ingest = json.loads((clone / "reports" / "ingest.json").read_text())
-        assert "CVK08S" in ingest["per_product"]
-        train = json.loads((clone / "data" / "qa" / "train.json").read_text())
-        assert any(r["graph_id"].startswith("CVK08S") for r in train)
-        splits = json.loads((clone / "data" / "splits.json").read_text())
-        assert "CVK08S" in json.dumps(splits)
-        status = run(["dvc", "status", "align"], clone).stdout
-        assert "modified:" in status and "data/qa/train.json" in status      # retrain: `dvc repro`
-        graph = clone / "data" / "graphs" / "CVK08S.json"
-        answer = run([assemmate, "ask", "--graph", str(graph), "What tool is used in step 3 of the CVK08S?"],
-                     clone).stdout.strip()
-        entities = {e for t in json.loads(graph.read_text())["triples"] for e in (t[0], t[2])}
-        assert not answer or set(answer.split(", ")) <= entities
-    assert not doc.exists()
-
-
-def test_bad_document_fails_without_partial_output(clone):
-    before = (clone / "data" / "graphs" / "CV01S.json").read_bytes()
-    bad = clone / "data" / "documents" / "ZZ01S.md"
-    text = (clone / "data" / "documents" / "CV01S.md").read_text(encoding="utf-8")
-    bad.write_text(text.replace("Product: CV01S", "Product: ZZ01S").replace("| 1.2 | place |", "| 1.2 | smash |"),
-                   encoding="utf-8")
-    try:
-        proc = run(["dvc", "repro", "ingest"], clone, check=False)
-        assert proc.returncode != 0
-        output = proc.stdout + proc.stderr
-        assert "ZZ01S.md:" in output and "unknown action 'smash'" in output
-        assert "Traceback" not in output
-        # DVC removes a stage's outputs before running it; the failed stage adds nothing
-        assert not (clone / "data" / "graphs").exists()
-        assert not list((clone / "data").glob(".*.tmp"))  # no temporary leftovers
-    finally:
-        bad.unlink()
-    run(["dvc", "checkout", "ingest"], clone)  # the last good outputs come back from the cache
-    assert (clone / "data" / "graphs" / "CV01S.json").read_bytes() == before
+    shutil.copyfile(clone / "docs" / "examples" / "CVK08S.md", doc)
+    assert "ok (CVK08S:" in run([ASSEMMATE, "validate", str(doc)], clone).stdout
+    run(["dvc", "repro", "qa"], clone)                 # params.yaml keeps the tiny profile
+    ingest = json.loads((clone / "reports" / "ingest.json").read_text())
+    assert "CVK08S" in ingest["per_product"]
+    train = json.loads((clone / "data" / "qa" / "train.json").read_text())
+    assert any(r["graph_id"].startswith("CVK08S") for r in train)
+    splits = json.loads((clone / "data" / "splits.json").read_text())
+    assert "CVK08S" in json.dumps(splits)
+    status = run(["dvc", "status", "align"], clone).stdout
+    assert "modified:" in status and "data/qa/train.json" in status      # retrain: `dvc repro`
+    graph = clone / "data" / "graphs" / "CVK08S.json"
+    answer = run([ASSEMMATE, "ask", "--graph", str(graph), "What tool is used in step 3 of the CVK08S?"],
+                 clone).stdout.strip()
+    entities = {e for t in json.loads(graph.read_text())["triples"] for e in (t[0], t[2])}
+    assert not answer or set(answer.split(", ")) <= entities
