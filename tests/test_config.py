@@ -11,7 +11,7 @@ from tests.conftest import REPO
 def test_repo_params_load():
     params = load_params(REPO / "params.yaml")
     assert len(params.split.test_products) == 6
-    assert params.qa.train_pairs >= 5000
+    assert params.comparison.train_pairs < params.qa.train_pairs   # the comparison samples train.json
 
 
 @pytest.mark.parametrize("mutate,message", [

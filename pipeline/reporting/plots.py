@@ -43,7 +43,7 @@ def latency_vs_context(methods: dict[str, dict], path: str | Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for k, m in methods.items():
         t = m["test"]
-        if t and t["seconds_per_question"] is not None:     # None: no question of the set was timed
+        if t and t.get("seconds_per_question") is not None:   # missing or None: no question was timed
             ax.scatter(t["context_tokens"], t["seconds_per_question"], s=40)
             ax.annotate(METHOD_LABELS[k], (t["context_tokens"], t["seconds_per_question"]), fontsize=7,
                         xytext=(4, 4), textcoords="offset points")

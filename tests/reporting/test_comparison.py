@@ -59,6 +59,13 @@ def test_plots_are_png_files(tmp_path):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_latency_plot_skips_a_method_with_no_timed_question(tmp_path):
+    r = report()
+    del r["methods"]["document"]["test"]["seconds_per_question"]   # row() drops a None latency
+    latency_vs_context(r["methods"], tmp_path / "l.png")
+    assert (tmp_path / "l.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_comparison_sample_is_seeded_balanced_and_per_level():
     records = [{"kind": "multi" if i % 5 == 0 else "single", "level": "step" if i % 2 else "operation"}
                for i in range(200)]
