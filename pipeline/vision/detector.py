@@ -94,6 +94,18 @@ class TrainingProgress:
         self.epochs.close()
 
 
+def keep_torch_threads(model: Any) -> None:
+    """Train with this process's torch threads. ultralytics' ``select_device`` sets them to
+    ``cpu_count - 1`` for CPU training (1 on 2 cores, leaving a core to its dataloader, which
+    sits mostly idle here): measured on 2 cores, 2 threads train an epoch in 61 s, 1 thread
+    in 91 s, with the same losses. The callback runs after the trainer chose its device and
+    before the first batch."""
+    import torch
+
+    threads = torch.get_num_threads()
+    model.add_callback("on_pretrain_routine_start", lambda trainer: torch.set_num_threads(threads))
+
+
 def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path,
                    log: Callable[[str], None] = lambda s: None) -> dict:
     """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best"}`` where
@@ -111,6 +123,7 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
     model = YOLO(params.model, task="segment")
     progress = TrainingProgress(log, params.epochs)
     progress.attach(model)
+    keep_torch_threads(model)
     start = time.perf_counter()
     model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
                 nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from pipeline.params.vision import DetectorParams
-from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
+from pipeline.vision.detector import (Detector, evaluate_detector, export_detector, keep_torch_threads, train_detector,
+                                      training_curve)
 from pipeline.vision.labels import mask_polygon, yolo_line
 
 SIZE = 96
@@ -102,6 +103,30 @@ def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_netw
     assert not list((tmp_path / "dataset").rglob("*.cache"))   # the stage's input is left as it was
     assert no_network == []                          # not one connection or lookup was tried
     assert (tmp_path / ".cache" / "ultralytics" / "Ultralytics" / "Arial.ttf").is_file()
+
+
+def test_training_keeps_the_process_torch_threads(monkeypatch):
+    import torch
+    from ultralytics.utils import torch_utils
+
+    callbacks: dict[str, list] = {}
+
+    class Model:                                     # YOLO's add_callback, recorded
+        def add_callback(self, event, fn):
+            callbacks.setdefault(event, []).append(fn)
+
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(3)
+        keep_torch_threads(Model())
+        monkeypatch.setattr(torch_utils, "NUM_THREADS", 1)   # ultralytics on 2 cores: cpu_count - 1
+        torch_utils.select_device("cpu", verbose=False)       # what the trainer's __init__ runs
+        assert torch.get_num_threads() == 1
+        for fn in callbacks["on_pretrain_routine_start"]:
+            fn(None)
+        assert torch.get_num_threads() == 3
+    finally:
+        torch.set_num_threads(before)
 
 
 def test_weights_to_fine_tune_from_must_be_a_local_file(tmp_path, monkeypatch):
