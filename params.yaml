@@ -212,7 +212,7 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
-  epochs: 10                 # ~75-100 s an epoch on 2 cores for 224 images at 320 (20 put the default repro far over an hour)
+  epochs: 10                 # ~61 s an epoch on 2 cores for 224 images at 320 (2 torch threads; 20 put the default repro over an hour)
   imgsz: 320                 # training and prediction size (paper profile 640)
   batch: 8
   nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
