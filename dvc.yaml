@@ -279,16 +279,21 @@ stages:
       - pipeline/params
       - pipeline/progress.py
       - pipeline/qa/__init__.py
+      - pipeline/qa/facts.py
+      - pipeline/qa/files.py
+      - pipeline/qa/handwritten.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
       - ${paths.qa_model}
       - ${paths.qa}/test.json
       - ${paths.qa}/random.json
+      - ${paths.handwritten}
       - ${paths.graphs}
       - ${paths.random_graphs}
     params:
       - align.device
       - scoring
+      - split.test_products
       - parallel.task_runner
       - parallel.dask_address
       - parallel.dask_workers
@@ -724,6 +729,7 @@ stages:
       - ${paths.graph_encoder_loss}
       - ${paths.qa_metrics}
       - ${paths.predictions}/test.json
+      - ${paths.predictions}/handwritten.json
       - ${paths.comparison_markdown}
       - ${paths.comparison_plots}/scores.png
       - ${paths.comparison_plots}/latency.png

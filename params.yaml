@@ -31,7 +31,9 @@ paths:                       # every file and directory a stage reads or writes:
   align_report: reports/align.json
   align_curve: reports/align_curve.csv         # plot
   # evaluate
-  predictions: reports/predictions             # {test,random}.json
+  handwritten: data/handwritten.json           # questions written by hand over the held-out products, with
+                                               # answers (git-tracked; pipeline/qa/handwritten.py; never trained on)
+  predictions: reports/predictions             # {test,random,handwritten}.json
   qa_metrics: reports/qa_metrics.json
   # the comparison: comparison_train, baseline@*, ablate@*, compare
   comparison_train: data/comparison/train.json # the training pairs of every baseline and ablation

@@ -3,6 +3,7 @@
   assemmate validate PATH...     check assembly documents (files or directories)
   assemmate profile NAME         print the `-S` overrides of a profile for `dvc exp run`
   assemmate ask --graph G ...    answer questions about an assembly graph with the trained model
+  assemmate handwritten FILE     (re-)answer the hand-written test set from the graphs
 """
 
 from __future__ import annotations
@@ -120,6 +121,27 @@ def cmd_ask(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_handwritten(args: argparse.Namespace) -> int:
+    from pipeline.graphs.store import read_graphs
+    from pipeline.io import atomic_write_json
+    from pipeline.params import load_params
+    from pipeline.qa.handwritten import answer_questions
+
+    params = load_params(PARAMS_FILE)
+    path = Path(args.file)
+    try:
+        questions = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read ({e})") from None
+    if not isinstance(questions, list):
+        raise ConfigError(f"{path}: expected a JSON list of question records")
+    graphs = {g.graph_id: g for g in read_graphs(args.graphs or params.paths.graphs)}
+    records = answer_questions(questions, graphs, set(params.split.test_products), source=str(path))
+    atomic_write_json(args.out or path, records)
+    print(f"{len(records)} questions answered from the graphs -> {args.out or path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="assemmate", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -155,6 +177,17 @@ def build_parser() -> argparse.ArgumentParser:
                         "last `dvc repro`)")
     p.add_argument("--device", default=None, help="cpu or cuda (default: the device it was trained on)")
     p.set_defaults(func=cmd_ask)
+
+    p = sub.add_parser("handwritten", help="answer the hand-written test set from the graphs",
+                       description="Fill kind, answer_entities and output of each record of a hand-written "
+                                   "question file ({\"input\", \"graph_id\", \"category\", \"anchor\", \"slots\"}, "
+                                   "pipeline/qa/handwritten.py) from the graphs' facts; every record must ask "
+                                   "about a held-out product (split.test_products). Rewrites FILE unless --out.")
+    p.add_argument("file", metavar="FILE", help="the question file (params.yaml's paths.handwritten)")
+    p.add_argument("--graphs", default=None, metavar="DIR",
+                   help="graph directory (default: params.yaml's paths.graphs, from the ingest stage)")
+    p.add_argument("--out", default=None, metavar="FILE", help="write here instead of over FILE")
+    p.set_defaults(func=cmd_handwritten)
     return parser
 
 

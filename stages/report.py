@@ -10,6 +10,7 @@ def main() -> None:
     params = load_params()
     paths = params.paths
     sources = {"qa_metrics": paths.qa_metrics, "predictions": paths.prediction_file("test"),
+               "handwritten_predictions": paths.prediction_file("handwritten"),
                "align": paths.align_report, "comparison_md": paths.comparison_markdown,
                "scenes": paths.scenes_report, "detector": paths.detector_report, "grasp": paths.grasp_metrics}
     image_dirs = {"scenes": paths.scene_examples, "detector": paths.detector_examples, "grasp": paths.grasp_episodes}

@@ -81,3 +81,23 @@ def test_profile_rejects_unknown_keys_and_spaced_values(tmp_path, monkeypatch, c
     assert "no key 'train_pair'" in capsys.readouterr().err
     assert main(["profile", "spaced"]) == 1
     assert "contains spaces" in capsys.readouterr().err
+
+
+def test_handwritten_answers_questions_from_the_graphs_and_refuses_a_training_product(tmp_path, corpus_graphs,
+                                                                                     monkeypatch, capsys):
+    import json
+
+    from pipeline.graphs.store import write_graphs
+
+    monkeypatch.chdir(REPO)                           # params.yaml: the held-out products
+    graphs = tmp_path / "graphs"
+    write_graphs([g for g in corpus_graphs if g.graph_id in ("CV06P", "CV01S")], str(graphs))
+    questions = tmp_path / "questions.json"
+    questions.write_text(json.dumps([{"input": "op 1.2 on the cv06p, where does the body go?", "graph_id": "CV06P",
+                                      "category": "acts_to", "anchor": "CV06P_Operation1_2", "slots": {}}]))
+    assert main(["handwritten", str(questions), "--graphs", str(graphs)]) == 0
+    [record] = json.loads(questions.read_text())
+    assert record["output"] == "Assembly_Fixture" and record["kind"] == "single"
+    questions.write_text(json.dumps([{**record, "graph_id": "CV01S", "anchor": "CV01S_Operation1_1"}]))
+    assert main(["handwritten", str(questions), "--graphs", str(graphs)]) == 1
+    assert "not a held-out product" in capsys.readouterr().err

@@ -235,13 +235,14 @@ def check_encoders_and_qa(root: Path) -> None:
     assert align["processes"] == 1 and align["train_pairs"] == 32
     assert (root / "models" / "qa").is_dir()
     metrics = json.loads((root / "reports" / "qa_metrics.json").read_text())
-    for name in ("test", "random"):
+    for name in ("test", "random", "handwritten"):
         m = metrics[name]
         assert {"accuracy", "nlcs", "wjaccard", "context_tokens", "seconds_per_question",
                 "accuracy_by_category"} <= set(m)
         assert m["context_tokens"] <= 125 and m["questions"] > 0
-    predictions = json.loads((root / "reports" / "predictions" / "test.json").read_text())
-    assert {"input", "prediction", "output", "seconds"} <= set(predictions[0])
+    for name in ("test", "handwritten"):
+        predictions = json.loads((root / "reports" / "predictions" / f"{name}.json").read_text())
+        assert {"input", "prediction", "output", "seconds"} <= set(predictions[0])
     graph = root / "docs" / "examples" / "HW01S.json"      # written by hand, new part names
     answer = run([ASSEMMATE, "ask", "--graph", str(graph), "What does HW01S_Operation2_1 act on?"], root).stdout.strip()
     # a one-epoch model need not be right, but names only graph entities

@@ -54,7 +54,8 @@ class PathsParams(Section):
     align_report: RepoPath
     align_curve: RepoPath            # plot
     # evaluate
-    predictions: RepoPath            # {test,random}.json
+    handwritten: RepoPath            # the hand-written test set (git-tracked input, never trained on)
+    predictions: RepoPath            # {test,random,handwritten}.json
     qa_metrics: RepoPath
     # the comparison
     comparison_train: RepoPath       # the comparison's training pairs
@@ -102,7 +103,7 @@ class PathsParams(Section):
         return f"{self.qa}/{name}.json"
 
     def qa_files(self, *names: str) -> dict[str, str]:
-        """``{name: qa_file(name)}``, by default of the scored sets (test, random)."""
+        """``{name: qa_file(name)}``, by default of the synthesized scored sets (test, random)."""
         return {name: self.qa_file(name) for name in (names or ("test", "random"))}
 
     def prediction_file(self, name: str) -> str:

@@ -20,6 +20,7 @@ from pipeline.reporting.run_record import FlowTiming, LockedStage
 INPUTS = {
     "qa_metrics": ("qa_metrics.json", "evaluate"),
     "predictions": ("predictions/test.json", "evaluate"),
+    "handwritten_predictions": ("predictions/handwritten.json", "evaluate"),
     "align": ("align.json", "align"),
     "comparison_md": ("comparison.md", "compare"),
     "scenes": ("scenes.json", "scenes"),
@@ -146,7 +147,14 @@ def qa_section(r: ReportInputs) -> str:
 
 
 def predictions_section(r: ReportInputs) -> str:
-    predictions = r.files["predictions"]
+    """Right and wrong example answers of each scored set that reaches the report: the
+    synthesized held-out questions and the hand-written ones."""
+    sets = [("held-out products, synthesized questions", r.files["predictions"]),
+            ("held-out products, hand-written questions", r.files["handwritten_predictions"])]
+    return "\n\n".join(_examples(title, predictions) for title, predictions in sets)
+
+
+def _examples(title: str, predictions: list[dict]) -> str:
     right = [p for p in predictions if p.get("correct")]
     wrong = [p for p in predictions if not p.get("correct")]
 
@@ -163,7 +171,7 @@ def predictions_section(r: ReportInputs) -> str:
                 for p in pick(items)]
     headers = ["kind", "category", "question", "reference", "prediction"]
     return "\n".join([
-        "## Example predictions (held-out products)",
+        f"## Example predictions ({title})",
         f"{len(right)} of {len(predictions)} answers match their reference exactly.", "",
         "### Right", "", _table(headers, rows(right)) if right else "none.", "",
         "### Wrong", "", _table(headers, rows(wrong)) if wrong else "none."])

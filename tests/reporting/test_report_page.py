@@ -39,6 +39,9 @@ def write_reports(root: Path) -> Path:
              "prediction": "Torque Wrench", "kind": "single", "category": "tool", "correct": 1.0},
             {"input": "List the parts | tools of step 3", "output": "Valve Body, Spring Seat",
              "prediction": "Valve Body", "kind": "multi", "category": "step_objects", "correct": 0.0}],
+        "predictions/handwritten.json": [
+            {"input": "what do I grab for op 1.2?", "output": "Torque Wrench", "prediction": "Hex Key",
+             "kind": "single", "category": "tool", "correct": 0.0}],
         "align.json": {"mode": "anchored", "decoder": "pointer", "backbone": "package:x", "train_pairs": 64,
                        "trainable_parameters": 1000, "processes": 2, "final_loss": 0.5},
         "scenes.json": {"scenes": 3, "images": 6, "images_by_split": {"train": 2, "val": 2, "test": 2},
@@ -82,6 +85,8 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
         assert re.search(f"^{re.escape(heading)}\\b", text, re.M), heading
     assert "`qa.train_pairs` | 6000 | 400" in text and "`abc1234`" in text
     assert "List the parts \\| tools of step 3" in text        # a | in a cell is escaped
+    assert "## Example predictions (held-out products, hand-written questions)" in text
+    assert "what do I grab for op 1.2?" in text
     for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
         assert (r / image).is_file(), image
     assert "scenes/enhanced_0.png" in text and "grasp/geometric_ground_truth_single_0_run0.png" in text

@@ -10,8 +10,14 @@ import numpy as np
 import pytest
 
 from pipeline.params.vision import DetectorParams
-from pipeline.vision.detector import (Detector, evaluate_detector, export_detector, keep_torch_threads, train_detector,
-                                      training_curve)
+from pipeline.vision.detector import (
+    Detector,
+    evaluate_detector,
+    export_detector,
+    keep_torch_threads,
+    train_detector,
+    training_curve,
+)
 from pipeline.vision.labels import mask_polygon, yolo_line
 
 SIZE = 96
