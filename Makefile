@@ -19,8 +19,11 @@ restore: setup  ## after an interrupted stage: the last committed outputs back (
 	git checkout HEAD -- dvc.lock $$(git ls-files reports)
 	$(VENV)/dvc checkout --force
 
-test: setup  ## the whole test suite, all three tiers: unit, sim and e2e (what CI runs)
-	$(PYTEST)
+# two pytest-xdist workers, one torch thread each: the e2e stages are mostly single-threaded
+# imports, so the tiny-profile scenario (its own xdist group) runs beside the other tiers;
+# two threads a process on two busy cores would spin at every parallel region
+test: setup  ## the whole test suite, all three tiers: unit, sim and e2e (what CI runs; two workers)
+	OMP_NUM_THREADS=1 $(PYTEST) -n 2 --dist loadgroup
 
 # one torch thread: the unit tier's tensors are tiny, and two threads on two busy cores spin
 # (a test can take 20x longer while other work runs on the machine)

@@ -220,7 +220,7 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
   nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
                              # would leave a few hundred training images ~4 steps an epoch)
   warmup_epochs: 1
-  workers: 2                 # dataloader processes
+  workers: 2                 # dataloader processes (on CUDA; ultralytics loads in the training process on the CPU)
   patience: 100              # early stopping (epochs without improvement)
   optimizer: AdamW           # SGD | AdamW | Adam | auto (auto picks AdamW at lr 0.002 x 5 / (4 + classes):
                              # 6e-5 for the catalogue's 165 classes, far too slow from scratch)

@@ -346,6 +346,7 @@ def check_remote_round_trip(clone: Path, tmp_path: Path) -> None:
     assert "up to date" in run(["dvc", "status"], fresh).stdout
 
 
+@pytest.mark.xdist_group("tiny_profile")   # `make test` (-n 2 --dist loadgroup): the longest test, a worker to itself
 def test_tiny_profile_runs_every_stage_then_a_remote_restores_it(clone, tmp_path):
     """`dvc exp run $(assemmate profile tiny)`: every stage of dvc.yaml runs, through the
     report; a second `dvc repro` does nothing. Then the outputs stage by stage: encoders and
