@@ -80,3 +80,11 @@ def objects_dir(corpus_graphs, tmp_path_factory):
     directory = tmp_path_factory.mktemp("objects")
     build_objects(corpus_graphs, directory)
     return directory
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The tiny-profile e2e scenario first: under `make test` (two xdist workers, --dist
+    loadgroup) the longest test then starts at once on one worker while the other runs the
+    rest, instead of starting last."""
+    first = [item for item in items if item.get_closest_marker("xdist_group")]
+    items[:] = first + [item for item in items if item not in first]
