@@ -214,7 +214,8 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
-  epochs: 10                 # ~61 s an epoch on 2 cores for 224 images at 320 (2 torch threads; 20 put the default repro over an hour)
+  epochs: 10                 # 224 images at 320: ~61 s an epoch with 2 torch threads called from a script, ~100 s as
+                             # the stage (unexplained, README "Time budget"); 20 put the default repro over an hour
   imgsz: 320                 # training and prediction size (paper profile 640)
   batch: 8
   nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
