@@ -125,16 +125,12 @@ def cmd_handwritten(args: argparse.Namespace) -> int:
     from pipeline.graphs.store import read_graphs
     from pipeline.io import atomic_write_json
     from pipeline.params import load_params
+    from pipeline.qa.files import read_questions
     from pipeline.qa.handwritten import answer_questions
 
     params = load_params(PARAMS_FILE)
     path = Path(args.file)
-    try:
-        questions = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read ({e})") from None
-    if not isinstance(questions, list):
-        raise ConfigError(f"{path}: expected a JSON list of question records")
+    questions = read_questions(path)              # a JSON list of {"input", ...}: one line on a bad file
     graphs = {g.graph_id: g for g in read_graphs(args.graphs or params.paths.graphs)}
     records = answer_questions(questions, graphs, set(params.split.test_products), source=str(path))
     atomic_write_json(args.out or path, records)
