@@ -14,6 +14,9 @@ Every place ultralytics 8.4 would reach the network, and what turns it off:
 - weights: only a local file is ever loaded (``load_weights``); a bare name such as
   ``yolo11n-seg.pt`` would be a download and is refused.
 
+It also imports torch before ultralytics, whose ``OMP_NUM_THREADS=1`` default would
+otherwise leave this process's torch with one thread.
+
 Settings, fonts, weights and runs all live under the project's ``.cache/ultralytics``.
 """
 
@@ -44,6 +47,10 @@ def offline_ultralytics(config_dir: Path = CONFIG_DIR) -> None:
 
         shutil.copyfile(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf", font)
 
+    # ultralytics sets OMP_NUM_THREADS=1 on import when it is unset, and a torch first imported
+    # after that sizes its thread pool to one thread (measured: the detector stage trained at
+    # 0.27 batches/s instead of 0.45 on 2 cores); imported first, torch keeps the machine's
+    import torch  # noqa: F401
     from ultralytics import settings
     from ultralytics.engine import trainer
     from ultralytics.utils import checks

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import ipaddress
+import os
 import socket
+import subprocess
+import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -133,6 +137,19 @@ def test_training_keeps_the_process_torch_threads(monkeypatch):
         assert torch.get_num_threads() == 3
     finally:
         torch.set_num_threads(before)
+
+
+def test_torch_imported_after_offline_ultralytics_keeps_the_machine_threads(tmp_path):
+    # a fresh process, as a stage is, where ultralytics is the first to import torch; its
+    # OMP_NUM_THREADS=1 default must not shrink torch's pool (the detector stage's slowdown)
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2])
+    probe = ("import torch; print(torch.get_num_threads())",
+             "from pipeline.vision.offline import offline_ultralytics; offline_ultralytics(); "
+             "import ultralytics, torch; print(torch.get_num_threads())")
+    plain, after = (int(subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, check=True,
+                                       capture_output=True, text=True).stdout.split()[-1]) for code in probe)
+    assert after == plain
 
 
 def test_weights_to_fine_tune_from_must_be_a_local_file(tmp_path, monkeypatch):
