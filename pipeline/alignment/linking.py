@@ -4,11 +4,19 @@ Understands every way the QA templates and people name an entity (see
 :mod:`pipeline.qa.mentions`):
 
   ids         ``CV01S_Operation3_2``, ``CV01S_Step3``, ``Spring_Seat``, ``CV01S``
-  steps       "step 3 of (the) CV01S", "the third step of (the) CV01S", "CV01S step 3"
-  operations  "operation 3.2 of CV01S", "operation 2 of step 3 of the CV01S",
-              "the second operation (of|in) step 3 of (the) CV01S"
+  operations  "operation 3.2 of CV01S", "op 2.1", "CVL12M 9.3", "6.1 on the RV20M",
+              "operation 2 of step 3 of the CV01S", "step 10 op 3", "step 3, second operation",
+              "the first op of step 1", "the last op of step 7", "the 9th step of the CR10B, op 5"
+  steps       "step 3 of (the) CV01S", "the third step of (the) CV01S", "CV01S step 3",
+              "step three", "the 4th step", "the last step of the PRV20F"
+  products    "CV01S", "cv01s", "HTRV16M B0A"
   names       "the spring seat", "Spring Seat" (case-insensitive, longest match first),
               and close misspellings of a name (difflib ratio >= ``fuzzy_cutoff``)
+
+A step or operation reference may leave the product out (it is then the graph's own), and
+names it in any case, with a space or an underscore. It links only when the graph has that
+step or operation: a bare "2.5" in a graph without an operation 2.5 is left alone, and so
+is a measure ("1.5 mm").
 
 Links are found left to right without overlaps; longer and more specific mentions win
 (an operation mention beats the step and product inside it).
@@ -27,12 +35,14 @@ from pipeline.qa.mentions import ORDINALS
 
 _ORDINAL = {w: i for i, w in enumerate(ORDINALS) if i}
 _ORD = "|".join(sorted(_ORDINAL, key=len, reverse=True)) + r"|\d+(?:st|nd|rd|th)"
-
-
-def _ordinal_value(word: str) -> int:
-    word = word.lower()
-    return _ORDINAL[word] if word in _ORDINAL else int(word[:-2])
+_CARDINAL = {w: i for i, w in enumerate(("zero", "one", "two", "three", "four", "five", "six", "seven", "eight",
+                                           "nine", "ten", "eleven", "twelve", "thirteen", "fourteen", "fifteen"))
+             if i}
+_NUMBER = r"\d+|" + "|".join(sorted(_CARDINAL, key=len, reverse=True))
+_LAST = ("last", "final")
 _NAMED_TYPES = ("part", "tool", "workspace")
+# a decimal that is a measure, not an operation: "2.5 mm", "1.5 Nm", "0.5 x"
+_MEASURE = r"(?!\s*(?:mm|cm|m\b|nm|n·m|bar|kg|g\b|ml|l\b|°|%|x\b|deg))"
 
 
 @dataclass(frozen=True)
@@ -40,31 +50,54 @@ class Link:
     entity: str
     start: int          # character span in the question
     end: int
-    how: str            # "id" | "words" | "name" | "fuzzy"
+    how: str            # "reference" (a step, operation or product) | "id" | "name" | "fuzzy"
 
 
-def _product_pattern(products: list[str]) -> str:
-    return "|".join(re.escape(p) for p in sorted(products, key=len, reverse=True))
+def _number_value(word: str) -> int:
+    """"3", "three", "third", "3rd" -> 3."""
+    word = word.lower()
+    if word in _CARDINAL:
+        return _CARDINAL[word]
+    if word in _ORDINAL:
+        return _ORDINAL[word]
+    return int(word[:-2]) if word[-2:].isalpha() else int(word)
+
+
+def _product_pattern(products: tuple[str, ...]) -> str:
+    """Product ids in any case, each underscore written as "_", " ", "-" or nothing."""
+    return "|".join(r"[\s_\-]?".join(re.escape(part) for part in p.split("_"))
+                    for p in sorted(products, key=len, reverse=True))
+
+
+def _product_key(text: str) -> str:
+    return re.sub(r"[\s_\-]", "", text).lower()
 
 
 @lru_cache(maxsize=64)
-def _patterns(products: tuple[str, ...]) -> list[tuple[re.Pattern, str]]:
-    p = _product_pattern(list(products))
-    the = r"(?:the\s+)?"
-    return [
-        (re.compile(rf"\boperation\s+(?P<step>\d+)\.(?P<op>\d+)\s+of\s+{the}(?P<product>{p})\b", re.I), "op"),
-        (re.compile(rf"\boperation\s+(?P<op>\d+)\s+(?:of|in)\s+step\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b",
-                    re.I), "op"),
-        (re.compile(rf"\b(?P<opw>{_ORD})\s+operation\s+(?:of|in)\s+step\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b",
-                    re.I), "op"),
-        (re.compile(rf"\bstep\s+(?P<step>\d+)\s+of\s+{the}(?P<product>{p})\b", re.I), "step"),
-        (re.compile(rf"\b(?P<stepw>{_ORD})\s+step\s+of\s+{the}(?P<product>{p})\b", re.I), "step"),
-        (re.compile(rf"\b(?P<product>{p})(?:'s)?\s+step\s+(?P<step>\d+)\b", re.I), "step"),
+def _references(products: tuple[str, ...]) -> list[tuple[re.Pattern, str]]:
+    """Step and operation references, most specific first, each with an optional product
+    just before ("CVL12M 9.3", "RV20M: step 8"), inside ("the 9th step of the CR10B, op 5")
+    or after ("6.1 on the RV20M", "step 6 of the cv06p"). Kinds: "op" | "step" | "last"."""
+    p = _product_pattern(products)
+    before = rf"(?:(?P<pre>{p})(?:'s)?[\s,:;\-–—]*)?"
+    inside = rf"(?:\s+(?:of|on|in|for)\s+(?:the\s+)?(?P<mid>{p}))?"
+    after = rf"(?:[\s,]*(?:(?:of|on|in|for|from|at)\s+)?(?:the\s+)?(?P<post>{p})(?!\w))?"
+    sep = r"\s*[,:;\-–—]?\s*"
+    op_word = r"(?:op|operation)\.?"
+    steps = (rf"step\s*(?P<step>{_NUMBER})", rf"(?P<stepw>{_ORD})\s+step")
+    ops = (rf"{op_word}\s*(?P<op>\d+)", rf"(?P<opw>{_ORD}|{'|'.join(_LAST)})\s+{op_word}")
+    cores = [(rf"\b{op_word}\s*(?P<step>\d+)\s*\.\s*(?P<op>\d+)\b", "op")]                 # op 2.1
+    for step in steps:
+        for op in ops:
+            cores.append((rf"\b(?:the\s+)?{op}\s+(?:of|in|on)\s+(?:the\s+)?{step}\b", "op"))   # op 2 of step 3
+            cores.append((rf"\b(?:the\s+)?{step}{inside}{sep}(?:the\s+)?{op}\b", "op"))     # step 3, second op
+    cores += [
+        (rf"(?<![\w.])(?P<step>\d+)\.(?P<op>\d+)(?![\w.]){_MEASURE}", "op"),               # 9.3
+        (rf"\b{steps[0]}\b", "step"),                                                       # step 7, step three
+        (rf"\b(?:the\s+)?{steps[1]}\b", "step"),                                            # the 4th step
+        (rf"\b(?:the\s+)?(?:{'|'.join(_LAST)})\s+step\b", "last"),                          # the last step
     ]
-
-
-def _canonical_product(text: str, products: list[str]) -> str:
-    return next(p for p in products if p.lower() == text.lower())
+    return [(re.compile(before + core + after, re.I), kind) for core, kind in cores]
 
 
 class EntityLinker:
@@ -75,6 +108,8 @@ class EntityLinker:
         self.fuzzy_cutoff = fuzzy_cutoff
         self.entities = set(graph.entities)
         self.products = sorted({graph.product} | {e for e in graph.entities if graph.entity_types[e] == "product"})
+        self._products_by_key = {_product_key(p): p for p in self.products}
+        self._product_re = re.compile(rf"(?<![\w-])({_product_pattern(tuple(self.products))})(?![\w-])", re.I)
         # name forms of parts/tools/workspaces, lower-case, longest first
         self.names: dict[str, str] = {}
         for e in graph.entities:
@@ -90,42 +125,57 @@ class EntityLinker:
         ids = sorted((e for e in graph.entities if graph.entity_types[e] in ("step", "operation")),
                      key=len, reverse=True)
         self._id_re = re.compile(r"(?<![\w-])(" + "|".join(re.escape(i) for i in ids) + r")(?![\w-])") if ids else None
+        # "the last step" / "the last op of step 7": the highest numbers present
+        self._last: dict[tuple, int] = {}
+        for e in ids:
+            if step := schema.parse_step_id(e):
+                self._last[step[:1]] = max(step[1], self._last.get(step[:1], 0))
+            elif op := schema.parse_operation_id(e):
+                self._last[op[:2]] = max(op[2], self._last.get(op[:2], 0))
 
     def link(self, question: str) -> list[Link]:
         """Non-overlapping links in question order."""
         found: list[Link] = []
         taken = [False] * len(question)
 
-        def claim(link: Link) -> None:
-            if link.entity in self.entities and not any(taken[link.start:link.end]):
+        def claim(link: Link | None) -> None:
+            if link and link.entity in self.entities and not any(taken[link.start:link.end]):
                 for i in range(link.start, link.end):
                     taken[i] = True
                 found.append(link)
 
-        # worded step/operation mentions first: they contain the product id
-        for pattern, kind in _patterns(tuple(self.products)):
+        # step and operation references first: they contain the product
+        for pattern, kind in _references(tuple(self.products)):
             for m in pattern.finditer(question):
-                product = _canonical_product(m["product"], self.products)
-                step = int(m["step"]) if m.groupdict().get("step") else _ordinal_value(m["stepw"])
-                if kind == "op":
-                    op = int(m["op"]) if m.groupdict().get("op") else _ordinal_value(m["opw"])
-                    entity = schema.operation_id(product, step, op)
-                else:
-                    entity = schema.step_id(product, step)
-                claim(Link(entity, m.start(), m.end(), "words"))
+                claim(self._reference(m, kind))
         if self._id_re:  # exact ids
             for m in self._id_re.finditer(question):
                 claim(Link(m.group(1), m.start(1), m.end(1), "id"))
         if self._name_re:
             for m in self._name_re.finditer(question):
                 claim(Link(self.names[m.group(1).lower().replace("_", " ")], m.start(1), m.end(1), "name"))
-        for m in re.finditer(r"\b[A-Z][A-Z0-9]*(?:_[A-Z0-9]+)*\b", question):  # bare product ids
-            if m.group(0) in self.products:
-                claim(Link(m.group(0), m.start(), m.end(), "id"))
+        for m in self._product_re.finditer(question):
+            claim(Link(self._products_by_key[_product_key(m.group(1))], m.start(1), m.end(1), "reference"))
         if not any(link.how in ("name", "id") and self.graph.entity_types[link.entity] in _NAMED_TYPES
                    for link in found):
             self._fuzzy(question, taken, claim)
         return sorted(found, key=lambda link: link.start)
+
+    def _reference(self, m: re.Match, kind: str) -> Link | None:
+        """The step or operation a :func:`_references` match names (None: the graph has no
+        last step to name)."""
+        groups = m.groupdict()
+        named = groups.get("pre") or groups.get("mid") or groups.get("post")
+        product = self._products_by_key[_product_key(named)] if named else self.graph.product
+        if kind == "last":
+            step = self._last.get((product,))
+            return Link(schema.step_id(product, step), m.start(), m.end(), "reference") if step else None
+        step = _number_value(groups.get("step") or groups["stepw"])
+        if kind == "step":
+            return Link(schema.step_id(product, step), m.start(), m.end(), "reference")
+        op_word = (groups.get("op") or groups["opw"]).lower()
+        op = self._last.get((product, step)) if op_word in _LAST else _number_value(op_word)
+        return Link(schema.operation_id(product, step, op), m.start(), m.end(), "reference") if op else None
 
     def _fuzzy(self, question: str, taken: list[bool], claim) -> None:
         """Close misspellings of part/tool/workspace names over free word windows."""

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from pipeline.alignment.linking import EntityLinker
 from pipeline.qa.mentions import word_forms
 from pipeline.qa.synthesis import exhaustive_graph_questions
 from pipeline.qa.templates import split_templates
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.parametrize("question,expected", [
@@ -44,6 +48,43 @@ def test_generated_test_questions_link_their_anchor(corpus_graphs):
             total += 1
             missed += r["anchor"] not in linker.anchors(r["input"])
     assert missed == 0, f"{missed}/{total} anchors not linked"
+
+
+@pytest.mark.parametrize("question,expected", [
+    ("op 2.1 on the htrv16m b0a, what gets cleaned?", ["HTRV16M_B0A_Operation2_1"]),
+    ("HTRV16M_B0A 8.5, what goes under the screw heads?", ["HTRV16M_B0A_Operation8_5"]),
+    ("tool for op 6.3?", ["HTRV16M_B0A_Operation6_3"]),                  # the graph's own product
+    ("HTRV16M B0A step 10 op 3, which tools?", ["HTRV16M_B0A_Operation10_3"]),
+    ("htrv16m_b0a step 6, fourth op - what sits there?", ["HTRV16M_B0A_Operation6_4"]),
+    ("the third op of step 8 on the HTRV16M B0A", ["HTRV16M_B0A_Operation8_3"]),
+    ("the 9th step of the HTRV16M_B0A, op 3", ["HTRV16M_B0A_Operation9_3"]),
+    ("the 9th step of the HTRV16M_B0A, op 5", ["HTRV16M_B0A_Step9"]),     # no operation 9.5: the step
+    ("last op of step 1 on the HTRV16M_B0A?", ["HTRV16M_B0A_Operation1_3"]),
+    ("break step three of the htrv16m_b0a down", ["HTRV16M_B0A_Step3"]),
+    ("In the 10th step of the htrv16m_b0a, what is mounted?", ["HTRV16M_B0A_Step10"]),
+    ("the final step on the HTRV16M B0A", ["HTRV16M_B0A_Step10"]),
+    ("every part on the htrv16m-b0a", ["HTRV16M_B0A"]),
+    ("torque it to 2.5 Nm in step 4", ["HTRV16M_B0A_Step4"]),               # a measure is no operation
+    ("what about op 1.9?", []),                                             # the graph has no operation 1.9
+])
+def test_shop_floor_references(corpus_graphs, question, expected):
+    graph = next(g for g in corpus_graphs if g.product == "HTRV16M_B0A")
+    assert EntityLinker(graph).anchors(question) == expected
+
+
+def test_hand_written_questions_mostly_link_their_anchor(corpus_graphs):
+    # the hand-written test set's references, as its writers phrased them (85/348 linked
+    # before these rules, 311 now); what stays unlinked names a step or operation by what
+    # happens there ("the leak test step")
+    from pipeline.params import load_params
+    from pipeline.qa.handwritten import read_handwritten
+
+    params = load_params(REPO / "params.yaml")
+    graphs = {g.graph_id: g for g in corpus_graphs}
+    records = read_handwritten(REPO / params.paths.handwritten, graphs, set(params.split.test_products))
+    linkers = {gid: EntityLinker(g) for gid, g in graphs.items()}
+    linked = sum(r["anchor"] in linkers[r["graph_id"]].anchors(r["input"]) for r in records)
+    assert linked >= 0.85 * len(records), f"{linked}/{len(records)}"
 
 
 def test_no_links_in_unrelated_text(corpus_graphs):
