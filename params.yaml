@@ -214,8 +214,8 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
-  epochs: 10                 # 224 images at 320: ~61 s an epoch with 2 torch threads called from a script, ~100 s as
-                             # the stage (unexplained, README "Time budget"); 20 put the default repro over an hour
+  epochs: 10                 # 224 images at 320: ~61 s an epoch with 2 torch threads (1 thread, what ultralytics'
+                             # import left the stage before pipeline/vision/offline.py: ~100 s); 20 would cost 10 min more
   imgsz: 320                 # training and prediction size (paper profile 640)
   batch: 8
   nominal_batch: 8           # ultralytics steps the optimiser every nominal_batch images (its default 64
