@@ -32,12 +32,14 @@ fi
 # Reinstall only when the requirements changed since the last successful install.
 stamp=.venv/.requirements.sha256
 want=$(cat requirements.txt requirements-nodeps.txt pyproject.toml | sha256sum | cut -d' ' -f1)
-# --no-compile: Python compiles (and caches) the modules a stage imports when it first
-# imports them, a small share of what pip would compile up front.
+# pip byte-compiles what it installs (about 1.5 of the set-up's minutes). Keep it: where
+# PYTHONDONTWRITEBYTECODE is set (it is on this machine and in CI) Python caches nothing
+# itself, and a venv installed with made every stage's imports ~20 s slower
+# (36 s against 15-18 s for stages/baseline.py's), ~8 min over a repro.
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet --no-compile -r requirements.txt
-  .venv/bin/python -m pip install --quiet --no-compile --no-deps -r requirements-nodeps.txt
-  .venv/bin/python -m pip install --quiet --no-compile --no-deps -e .
+  .venv/bin/python -m pip install --quiet -r requirements.txt
+  .venv/bin/python -m pip install --quiet --no-deps -r requirements-nodeps.txt
+  .venv/bin/python -m pip install --quiet --no-deps -e .
   echo "$want" > "$stamp"
 fi
