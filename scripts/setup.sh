@@ -34,8 +34,9 @@ stamp=.venv/.requirements.sha256
 want=$(cat requirements.txt requirements-nodeps.txt pyproject.toml | sha256sum | cut -d' ' -f1)
 # pip byte-compiles what it installs (about 1.5 of the set-up's minutes). Keep it: where
 # PYTHONDONTWRITEBYTECODE is set (it is on this machine and in CI) Python caches nothing
-# itself, and a venv installed with made every stage's imports ~20 s slower
-# (36 s against 15-18 s for stages/baseline.py's), ~8 min over a repro.
+# itself, and a venv installed with `pip install --no-compile` made every stage's imports
+# ~20 s slower (36 s against 15-18 s for stages/baseline.py's): the gaps between stages
+# doubled, 17 to 37 s, ~6 min over a repro.
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip
   .venv/bin/python -m pip install --quiet -r requirements.txt
