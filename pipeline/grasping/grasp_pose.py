@@ -30,6 +30,7 @@ from pipeline.params.grasp import GripperParams
 MM = 1e-3
 FINGER_LENGTH = 0.055   # m, a Panda finger from its tip up to the palm
 PALM = (0.21, 0.07, 0.10)   # m, the hand's extent along closing, across it, and up
+_CHECK_CHUNK = 32          # candidates collision-checked together (in score order, so the early stop is kept)
 
 
 @dataclass(frozen=True)
@@ -46,34 +47,42 @@ class GraspPose:
     contacts: int = 0      # scene points the open gripper would touch (0: collision-free)
 
 
-def _inside(points: np.ndarray, centre: np.ndarray, axes: np.ndarray, half: np.ndarray) -> int:
-    """How many of ``points`` (N, 3) lie in the box at ``centre`` with rows of ``axes``
-    (3, 3) as its axes and half extents ``half`` (3,)."""
-    local = (points - centre) @ axes.T
-    return int((np.abs(local) <= half).all(axis=1).sum())
+def gripper_collisions(scene: np.ndarray, centres: np.ndarray, closings: np.ndarray, widths: np.ndarray,
+                       params: GripperParams) -> np.ndarray:
+    """Scene points (N, 3) inside the open gripper for each of K grasps at TCP ``centres``
+    (K, 3) closing along ``closings`` (K, 3) with the fingers ``widths`` (K,) apart -> (K,)
+    counts. Each finger is two boxes (the tip part, ``finger_thickness`` thick up to
+    ``finger_step`` above the tip, then ``finger_upper_thickness`` up to the palm), the palm
+    a third; all grown by ``clearance``; a point in two boxes counts twice.
 
-
-def gripper_collisions(scene: np.ndarray, centre: np.ndarray, closing: np.ndarray, width: float,
-                       params: GripperParams) -> int:
-    """Scene points inside the open gripper, for a grasp at TCP ``centre`` closing along
-    ``closing`` with the fingers ``width`` apart: each finger is two boxes (the tip part,
-    ``finger_thickness`` thick up to ``finger_step`` above the tip, then
-    ``finger_upper_thickness`` up to the palm), the palm a third; all grown by ``clearance``."""
-    across = np.cross(closing, [0.0, 0.0, 1.0])
-    axes = np.stack([closing, across, [0.0, 0.0, 1.0]])
+    In the gripper's frame (x along closing, y across it, z up from the TCP) every box is
+    axis-aligned, so one projection of the scene a grasp serves all five boxes. Points
+    outside every grasp's reach (below the fingertips, above the palm, beyond its half
+    length) are dropped first: in a bin most of the cloud is tray floor under the tips."""
     clearance = params.clearance_mm * MM
-    z_tip = centre[2] - params.tip_below_tcp_mm * MM
+    z_tip = -params.tip_below_tcp_mm * MM
+    thickest = max(params.finger_thickness_mm, params.finger_upper_thickness_mm) * MM
+    reach = np.hypot(max(PALM[0] / 2, float(widths.max()) / 2 + 2 * clearance + thickest),
+                     max(PALM[1] / 2, params.finger_width_mm * MM / 2 + clearance)) + 1e-6
+    lo = centres.min(axis=0) - [reach, reach, -z_tip + 1e-6]
+    hi = centres.max(axis=0) + [reach, reach, z_tip + FINGER_LENGTH + PALM[2] + 1e-6]
+    scene = scene[((scene >= lo) & (scene <= hi)).all(axis=1)]
+    rel = scene[None, :, :] - centres[:, None, :]                              # [K, N, 3]
+    x = np.einsum("knd,kd->kn", rel[..., :2], closings[:, :2])                 # [K, N]
+    y = np.abs(rel[..., 0] * closings[:, None, 1] - rel[..., 1] * closings[:, None, 0])
+    z = rel[..., 2]
     step = params.finger_step_mm * MM
     half_width = params.finger_width_mm * MM / 2 + clearance
-    count = 0
+    counts = np.zeros(len(centres), dtype=np.int64)
     for thickness, z0, z1 in ((params.finger_thickness_mm * MM, z_tip, z_tip + step),
                               (params.finger_upper_thickness_mm * MM, z_tip + step, z_tip + FINGER_LENGTH)):
-        half = np.array([thickness / 2 + clearance, half_width, (z1 - z0) / 2])
+        in_band = (y <= half_width) & (np.abs(z - (z0 + z1) / 2) <= (z1 - z0) / 2)
+        offset = (widths / 2 + clearance + thickness / 2)[:, None]               # [K, 1]
         for side in (-1.0, 1.0):
-            offset = side * (width / 2 + clearance + thickness / 2) * closing
-            count += _inside(scene, np.array([*(centre[:2] + offset[:2]), (z0 + z1) / 2]), axes, half)
-    palm_centre = np.array([*centre[:2], z_tip + FINGER_LENGTH + PALM[2] / 2])
-    return count + _inside(scene, palm_centre, axes, np.array([PALM[0] / 2, PALM[1] / 2, PALM[2] / 2]))
+            counts += (in_band & (np.abs(x - side * offset) <= thickness / 2 + clearance)).sum(axis=1)
+    palm_z = z_tip + FINGER_LENGTH + PALM[2] / 2
+    counts += ((np.abs(x) <= PALM[0] / 2) & (y <= PALM[1] / 2) & (np.abs(z - palm_z) <= PALM[2] / 2)).sum(axis=1)
+    return counts
 
 
 def plan_grasp(points: np.ndarray, scene: np.ndarray, params: GripperParams, floor_z: float = 0.0) -> GraspPose | None:
@@ -113,11 +122,11 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
             swept = (np.abs(rel @ across) <= half_width) & (np.abs(rel @ closing[:2]) <= reach)
             if swept.sum() < 10:
                 continue
-            top, low = (float(v) for v in np.percentile(points[swept, 2], [95, 5]))
+            top, bottom = (float(v) for v in np.percentile(points[swept, 2], [95, 5]))
             for rank, depth in enumerate(depths):
                 # below the middle of what is seen of it too: squeezed above its middle, a
                 # round part is pressed down and out of the fingers
-                z_tip = max(min(top - depth * MM, (top + low) / 2), floor_z + params.floor_gap_mm * MM)
+                z_tip = max(min(top - depth * MM, (top + bottom) / 2), floor_z + params.floor_gap_mm * MM)
                 span = rel[swept & (points[:, 2] >= z_tip - 1e-3)] @ closing[:2]
                 if len(span) < 3:
                     continue
@@ -134,11 +143,15 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
     near = scene[np.linalg.norm(scene[:, :2] - mean, axis=1) <= length / 2 + PALM[0] / 2 + reach]
     kept: list[GraspPose] = []
     free = 0
-    for grasp in sorted(found, key=lambda g: g.score):
-        hits = gripper_collisions(near, grasp.centre, grasp.closing, grasp.width, params)
-        if hits <= params.max_contact_points:
-            kept.append(dataclasses.replace(grasp, contacts=hits))
-            free += hits == 0
-            if free >= enough:
-                break
+    ranked = sorted(found, key=lambda g: g.score)
+    for start in range(0, len(ranked), _CHECK_CHUNK):
+        chunk = ranked[start:start + _CHECK_CHUNK]
+        hits = gripper_collisions(near, np.stack([g.centre for g in chunk]), np.stack([g.closing for g in chunk]),
+                                  np.array([g.width for g in chunk]), params)
+        for grasp, n in zip(chunk, hits.tolist()):
+            if n <= params.max_contact_points:
+                kept.append(dataclasses.replace(grasp, contacts=n))
+                free += n == 0
+                if free >= enough:
+                    return sorted(kept, key=lambda g: (g.contacts > 0, g.score))
     return sorted(kept, key=lambda g: (g.contacts > 0, g.score))
