@@ -138,6 +138,7 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/reproducibility.py
       - ${paths.graphs}
       - ${paths.subgraphs}
       - ${paths.random_graphs}
@@ -178,6 +179,7 @@ stages:
       - pipeline/io.py
       - pipeline/orchestration.py
       - pipeline/params
+      - pipeline/reproducibility.py
       - ${paths.graphs}
       - ${paths.subgraphs}
       - ${paths.random_graphs}
@@ -228,6 +230,7 @@ stages:
       - pipeline/qa/__init__.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
+      - pipeline/reproducibility.py
       - ${paths.qa}/train.json
       - ${paths.graphs}
       - ${paths.subgraphs}
@@ -284,6 +287,7 @@ stages:
       - pipeline/qa/handwritten.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
+      - pipeline/reproducibility.py
       - ${paths.qa_model}
       - ${paths.qa}/test.json
       - ${paths.qa}/random.json
@@ -365,6 +369,7 @@ stages:
         - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
+        - pipeline/reproducibility.py
         - ${ingest.documents_dir}
         - ${paths.comparison_train}
         - ${paths.qa}/test.json
@@ -421,6 +426,7 @@ stages:
         - pipeline/qa/__init__.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
+        - pipeline/reproducibility.py
         - ${paths.comparison_train}
         - ${paths.qa}/test.json
         - ${paths.qa}/random.json
@@ -488,6 +494,7 @@ stages:
       - pipeline/reporting/comparison.py
       - pipeline/reporting/plots.py
       - pipeline/reporting/provenance.py
+      - pipeline/reproducibility.py
       - ${paths.qa}/test.json
       - ${paths.qa}/random.json
       - ${paths.align_report}

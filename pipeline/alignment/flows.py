@@ -27,6 +27,7 @@ from pipeline.params.align import AlignParams, with_overrides
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.scoring import ScoringParams
 from pipeline.qa.sampling import comparison_sample
+from pipeline.reproducibility import seed_torch
 
 
 def graphs_by_id(graph_dirs: list[str]) -> dict[str, KnowledgeGraph]:
@@ -82,7 +83,7 @@ def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, grap
         raise ConfigError(f"{semantic_dir}: vectors do not match the dictionary; rerun the text_encoder stage")
     graphs = graphs_by_id(graph_dirs)
     records = read_records(train_path)[:params.train_pairs]
-    torch.manual_seed(seed)
+    seed_torch(seed)
     model, inputs = build_qa_model(params, dictionary, semantic, graph_encoder_dir)
     grounded = ground(inputs, records, graphs)
     examples = [e for e in grounded if e.targets is not None]

@@ -6,8 +6,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import torch
-
 from pipeline.alignment.checkpoint import open_backbone
 from pipeline.alignment.flows import graphs_by_id, ground, read_records, score_engine
 from pipeline.alignment.training import EpochStats, TrainSettings, train
@@ -18,6 +16,7 @@ from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.align import AlignParams, ComparisonParams
 from pipeline.params.scoring import ScoringParams
 from pipeline.qa.sampling import comparison_sample
+from pipeline.reproducibility import seed_torch
 
 
 @dataclass
@@ -55,7 +54,7 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
     logger = get_run_logger()
     start = time.perf_counter()
     graphs = graphs_by_id(graph_dirs)
-    torch.manual_seed(seed)
+    seed_torch(seed)
     config = TextModelConfig.from_params(method, align, comparison)
     model = TextQAModel(config, open_backbone(align.backbone, align.device)).to(align.device)
     window = context_window(model)

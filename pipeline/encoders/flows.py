@@ -28,6 +28,7 @@ from pipeline.graphs.graph import KnowledgeGraph, Triple
 from pipeline.graphs.store import read_graphs
 from pipeline.orchestration import get_run_logger, quote, results, stage_flow, stage_task
 from pipeline.params.encoders import GraphEncoderParams, TextEncoderParams
+from pipeline.reproducibility import seed_torch
 
 
 def read_all_graphs(graph_dirs: list[str]) -> list[KnowledgeGraph]:
@@ -91,7 +92,7 @@ def train_variant_task(variant: str, p: GraphEncoderParams, names: list[str], se
                        train_data: list, test_graphs: list[KnowledgeGraph], held_out: dict[str, list[Triple]],
                        seed: int) -> VariantResult:
     logger = get_run_logger()
-    torch.manual_seed(seed)
+    seed_torch(seed)
     model = build_model(p, variant, names, semantic)
     start = time.perf_counter()
     cfg = TrainConfig(p.epochs, p.batch_graphs, p.lr, p.label_smoothing, seed)

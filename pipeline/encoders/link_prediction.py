@@ -23,6 +23,7 @@ from torch_geometric.data import Batch, Data
 from pipeline.encoders.compgcn import CompGCNEncoder, link_prediction_loss, score_all
 from pipeline.encoders.vocabulary import RELATION_NAMES
 from pipeline.graphs.graph import KnowledgeGraph, Triple
+from pipeline.reproducibility import seed_torch
 
 RELATION_INDEX = {r: i for i, r in enumerate(RELATION_NAMES)}
 NUM_RELATIONS = len(RELATION_NAMES)
@@ -156,7 +157,7 @@ class TrainConfig:
 def train_link_prediction(model: LinkPredictor, graphs: list[GraphData], cfg: TrainConfig,
                           log: Callable[[str], None] = lambda s: None) -> list[float]:
     """Train in place; returns the mean loss of every epoch."""
-    torch.manual_seed(cfg.seed)
+    seed_torch(cfg.seed)
     rng = random.Random(cfg.seed)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     curve = []
