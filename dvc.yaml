@@ -96,6 +96,7 @@ stages:
       - pipeline/qa/flows.py
       - pipeline/qa/mentions.py
       - pipeline/qa/paraphrase.py
+      - pipeline/qa/shop_floor.py
       - pipeline/qa/synthesis.py
       - pipeline/qa/templates.py
       - ${paths.graphs}

@@ -154,18 +154,23 @@ def score_records(engine: Answerer, records: list[dict], graphs: Mapping[str, Kn
                             "seconds": None if a.seconds is None else round(a.seconds, 5),
                             "graph_id": r["graph_id"], "kind": r.get("kind"),
                             "category": r.get("category"), "level": r.get("level"),
+                            "template_seen": r.get("template_seen"), "register": r.get("register"),
                             "context_length": a.context_length,
                             "correct": accuracy(a.prediction, r["output"])})
     return predictions, summarise(predictions)
 
 
 def summarise(predictions: list[dict]) -> dict:
-    """Metrics of a predictions list (see :func:`score_records`); random graphs' predictions
-    (with a ``level``) are also scored per level under ``by_level``."""
+    """Metrics of a predictions list (see :func:`score_records`), and of its parts where the
+    records say: per random-graph ``level`` (``by_level``), per template ``register``
+    (``by_register``) and for templates seen in training or held out (``by_template``)."""
     out = _metrics(predictions)
-    levels = sorted({p["level"] for p in predictions if p.get("level")})
-    if levels:
-        out["by_level"] = {lvl: _metrics([p for p in predictions if p.get("level") == lvl]) for lvl in levels}
+    for key, field, name in (("by_level", "level", str), ("by_register", "register", str),
+                             ("by_template", "template_seen", lambda seen: "seen" if seen else "held_out")):
+        groups = sorted({name(p[field]) for p in predictions if p.get(field) is not None})
+        if groups:
+            out[key] = {g: _metrics([p for p in predictions if p.get(field) is not None and name(p[field]) == g])
+                        for g in groups}
     return out
 
 

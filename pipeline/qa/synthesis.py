@@ -12,6 +12,7 @@ Record fields (``data/qa/*.json``; ``input``/``output`` are the published AssemM
     answer_entities  the answer as a list
     template_id      "<category>/<index>"
     template_seen    whether the template is used in training
+    register         "formal" | "shop_floor": the template's register
     mention          "id" | "words": how the anchor is named
     anchor_text      the anchor's mention as it stands in the question
 """
@@ -26,7 +27,7 @@ from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.metrics import LIST_SEPARATOR
 from pipeline.qa import mentions
 from pipeline.qa.facts import Fact, graph_facts
-from pipeline.qa.templates import TEMPLATES, template_ids, template_text
+from pipeline.qa.templates import TEMPLATES, template_ids, template_register, template_text
 
 QARecord = dict[str, Any]
 
@@ -35,7 +36,10 @@ def render_question(graph: KnowledgeGraph, fact: Fact, template_id: str, style: 
                     rng: random.Random) -> tuple[str, str]:
     """(question, anchor mention) for ``fact`` in ``template_id`` and mention ``style``."""
     mention = mentions.render(fact.anchor, graph.entity_types[fact.anchor], style, rng)
-    text = template_text(template_id).format(x=mention, **dict(fact.slots))
+    template = template_text(template_id)
+    text = template.format(x=mention, **dict(fact.slots))
+    if template.startswith("{x}"):      # the mention stays as written ("op 2.1 of CV01S - which tool?")
+        return text, mention
     return text[0].upper() + text[1:], mention
 
 
@@ -53,6 +57,7 @@ def make_record(graph: KnowledgeGraph, fact: Fact, template_id: str, style: str,
         "answer_entities": list(fact.answer),
         "template_id": template_id,
         "template_seen": template_id in seen,
+        "register": template_register(template_id),
         "mention": style,
         "anchor_text": mention,
     }

@@ -1,9 +1,12 @@
-"""Paraphrase templates, at least 8 per category.
+"""Question templates in two registers, at least 8 per category in each.
 
 ``{x}`` is the anchor's mention (an id or words, see :mod:`pipeline.qa.mentions`); other
-fields come from :attr:`Fact.slots`. Template ids are ``<category>/<index>``; a seeded share
-of each category's templates is held out of training (:func:`split_templates`) so that
-test phrasing is partly unseen.
+fields come from :attr:`Fact.slots`. Template ids are ``<category>/<index>`` over a
+category's formal templates (below) followed by its shop-floor ones
+(:data:`pipeline.qa.shop_floor.SHOP_FLOOR`, short informal questions as fitters type them).
+A seeded share of each category's templates *in each register* is held out of training
+(:func:`split_templates`), so test phrasing is partly unseen in both registers and the two
+are scored apart (``register`` on every record).
 """
 
 from __future__ import annotations
@@ -12,8 +15,11 @@ import math
 import random
 
 from pipeline.qa.facts import CATEGORIES
+from pipeline.qa.shop_floor import SHOP_FLOOR
 
-TEMPLATES: dict[str, tuple[str, ...]] = {
+REGISTERS = ("formal", "shop_floor")
+
+FORMAL: dict[str, tuple[str, ...]] = {
     "action": (
         "What action is performed in {x}?",
         "Which action does {x} carry out?",
@@ -186,12 +192,16 @@ TEMPLATES: dict[str, tuple[str, ...]] = {
     ),
 }
 
-assert set(TEMPLATES) == set(CATEGORIES), "every category needs templates"
-assert all(len(t) >= 8 for t in TEMPLATES.values()), "at least 8 templates a category"
+assert set(FORMAL) == set(CATEGORIES) == set(SHOP_FLOOR), "every category needs templates in both registers"
+assert all(len(FORMAL[c]) >= 8 and len(SHOP_FLOOR[c]) >= 8 for c in CATEGORIES), "at least 8 templates a register"
+
+TEMPLATES: dict[str, tuple[str, ...]] = {c: FORMAL[c] + SHOP_FLOOR[c] for c in CATEGORIES}
 
 
-def template_ids(category: str) -> list[str]:
-    return [f"{category}/{i}" for i in range(len(TEMPLATES[category]))]
+def template_ids(category: str, register: str | None = None) -> list[str]:
+    """A category's template ids (all, or one register's)."""
+    ids = [f"{category}/{i}" for i in range(len(TEMPLATES[category]))]
+    return ids if register is None else [t for t in ids if template_register(t) == register]
 
 
 def template_text(template_id: str) -> str:
@@ -199,15 +209,24 @@ def template_text(template_id: str) -> str:
     return TEMPLATES[category][int(index)]
 
 
+def template_register(template_id: str) -> str:
+    """formal | shop_floor: the register a template id belongs to."""
+    category, index = template_id.rsplit("/", 1)
+    return "formal" if int(index) < len(FORMAL[category]) else "shop_floor"
+
+
 def split_templates(holdout_fraction: float, seed: int) -> tuple[set[str], set[str]]:
-    """(seen, held_out) template ids; ceil(fraction x n) of each category's n are held out."""
+    """(seen, held_out) template ids; ceil(fraction x n) of each category's n templates of
+    each register are held out (never all of them). The formal register draws from the
+    seed's own stream, so its split does not depend on the shop-floor templates."""
     seen: set[str] = set()
     held: set[str] = set()
-    rng = random.Random(f"{seed}/templates")
-    for category in CATEGORIES:
-        ids = template_ids(category)
-        k = math.ceil(holdout_fraction * len(ids)) if holdout_fraction > 0 else 0
-        out = set(rng.sample(ids, min(k, len(ids) - 1)))
-        held |= out
-        seen |= set(ids) - out
+    for register in REGISTERS:
+        rng = random.Random(f"{seed}/templates" if register == "formal" else f"{seed}/templates/{register}")
+        for category in CATEGORIES:
+            ids = template_ids(category, register)
+            k = math.ceil(holdout_fraction * len(ids)) if holdout_fraction > 0 else 0
+            out = set(rng.sample(ids, min(k, len(ids) - 1)))
+            held |= out
+            seen |= set(ids) - out
     return seen, held

@@ -131,6 +131,10 @@ def qa_section(r: ReportInputs) -> str:
                    for c in categories]
     levels = [[level, _pct(m["accuracy"]), _pct(m["nlcs"]), _pct(m["wjaccard"]), m["questions"]]
               for level, m in metrics.get("random", {}).get("by_level", {}).items()]
+    phrasing = [[name, f"{key.removeprefix('by_')}: {group}", m["questions"], _pct(m["accuracy"]), _pct(m["nlcs"]),
+                 _pct(m["wjaccard"]), _pct(m.get("multi_hop_exact"))]
+                for name, set_metrics in metrics.items() for key in ("by_register", "by_template")
+                for group, m in set_metrics.get(key, {}).items()]
     return "\n".join([
         "## Question answering",
         f"The `align` stage trained on {align['train_pairs']} pairs ({align['mode']} mode, {align['decoder']} "
@@ -142,6 +146,9 @@ def qa_section(r: ReportInputs) -> str:
                     "in-context tokens", "s / question"], rows),
         "", "### Random graphs by level", "",
         _table(["level", "Acc", "nLCS", "wJaccard", "questions"], levels) if levels else "no random-graph levels.",
+        "", "### By phrasing: template register, and templates seen in training or held out", "",
+        _table(["set", "questions asked", "questions", "Acc", "nLCS", "wJaccard", "multi-hop exact"], phrasing)
+        if phrasing else "no set records its phrasing.",
         "", "### Accuracy by question category", "",
         _table(["category", *metrics], by_category)])
 

@@ -70,8 +70,14 @@ def test_batched_scoring_gives_the_batch_one_answers_and_times_a_spread_sample(t
     assert one_metrics["timed_questions"] == len(records) and many_metrics["timed_questions"] == 4
     assert [i for i, p in enumerate(many) if p["seconds"] is not None] == timed_indices(len(records), 4)
     assert many_metrics["seconds_per_question"] > 0
-    assert {k: v for k, v in many_metrics.items() if k not in ("seconds_per_question", "timed_questions")} == \
-           {k: v for k, v in one_metrics.items() if k not in ("seconds_per_question", "timed_questions")}
+    assert untimed(many_metrics) == untimed(one_metrics)
+    assert set(many_metrics["by_register"]) == {r["register"] for r in records}
+
+
+def untimed(metrics: dict) -> dict:
+    """Metrics without the batch-1 timing, at every level (the parts: by_register, ...)."""
+    return {k: untimed(v) if isinstance(v, dict) else v for k, v in metrics.items()
+            if k not in ("seconds_per_question", "timed_questions")}
 
 
 def test_timed_indices_spread_over_the_set():

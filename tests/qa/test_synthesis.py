@@ -4,6 +4,8 @@ pipeline.qa.facts."""
 
 from __future__ import annotations
 
+import math
+import random
 import re
 from collections import defaultdict
 
@@ -12,9 +14,9 @@ import pytest
 from pipeline.graphs.random_graphs import random_graphs
 from pipeline.graphs.subgraphs import sample_subgraphs
 from pipeline.io import dumps_json
-from pipeline.qa.facts import CATEGORIES
-from pipeline.qa.synthesis import exhaustive_graph_questions, sample_graph_questions
-from pipeline.qa.templates import TEMPLATES, split_templates
+from pipeline.qa.facts import CATEGORIES, graph_facts
+from pipeline.qa.synthesis import exhaustive_graph_questions, render_question, sample_graph_questions
+from pipeline.qa.templates import REGISTERS, TEMPLATES, split_templates, template_ids, template_register, template_text
 
 PARTICIPLES = {"place": "placed", "insert": "inserted", "push": "pushed", "press": "pressed", "fit": "fitted",
                "screw": "screwed", "mount": "mounted", "apply": "applied", "align": "aligned", "turn": "turned",
@@ -111,8 +113,10 @@ def test_template_hold_out(corpus_graphs, seen_held):
     seen, held = seen_held
     assert not seen & held
     assert len(held) / (len(seen) + len(held)) >= 0.2
-    for c in CATEGORIES:  # every category keeps templates on both sides
-        assert any(t.startswith(c + "/") for t in seen) and any(t.startswith(c + "/") for t in held)
+    for c in CATEGORIES:  # every category keeps templates of each register on both sides
+        for register in REGISTERS:
+            ids = set(template_ids(c, register))
+            assert ids & seen and ids & held, (c, register)
     train = [r for g in corpus_graphs[:6] for r in sample_graph_questions(g, 200, seen, seen, 0, "train")]
     assert {r["template_id"] for r in train} <= seen
     assert all(r["template_seen"] for r in train)
@@ -120,6 +124,24 @@ def test_template_hold_out(corpus_graphs, seen_held):
     unseen = [r for r in test if not r["template_seen"]]
     assert 0.1 < len(unseen) / len(test) < 0.5
     assert {r["template_id"] for r in unseen} <= held
+    assert {r["register"] for r in unseen} == set(REGISTERS)
+
+
+def test_the_formal_split_does_not_depend_on_the_shop_floor_templates():
+    seen, held = split_templates(0.25, seed=0)
+    formal = {t for c in CATEGORIES for t in template_ids(c, "formal")}
+    rng, want = random.Random("0/templates"), set()
+    for c in CATEGORIES:     # the split before the shop-floor register existed
+        want |= set(rng.sample(template_ids(c, "formal"), math.ceil(0.25 * len(template_ids(c, "formal")))))
+    assert held & formal == want
+
+
+def test_a_template_that_opens_with_the_mention_keeps_it_as_written(corpus_graphs):
+    graph = corpus_graphs[0]
+    fact = next(f for f in graph_facts(graph) if f.category == "next_step")
+    template = next(t for t in template_ids("next_step") if template_text(t).startswith("{x}"))
+    question, mention = render_question(graph, fact, template, "words", random.Random(0))
+    assert question.startswith(mention) and template_register(template) == "shop_floor"
 
 
 def test_questions_name_entities_by_id_and_in_words(corpus_graphs, seen_held):
