@@ -32,15 +32,18 @@ fi
 # Reinstall only when the requirements changed since the last successful install.
 stamp=.venv/.requirements.sha256
 want=$(cat requirements.txt requirements-nodeps.txt pyproject.toml | sha256sum | cut -d' ' -f1)
-# pip byte-compiles what it installs (about 1.5 of the set-up's minutes). Keep it: where
-# PYTHONDONTWRITEBYTECODE is set (it is on this machine and in CI) Python caches nothing
-# itself, and a venv installed with `pip install --no-compile` made every stage's imports
-# ~20 s slower (36 s against 15-18 s for stages/baseline.py's): the gaps between stages
-# doubled, 17 to 37 s, ~6 min over a repro.
+# The venv must be byte-compiled: where PYTHONDONTWRITEBYTECODE is set (it is on this
+# machine and in CI) Python caches nothing itself, and an uncompiled venv made every stage's
+# imports ~20 s slower (36 s against 15-18 s for stages/baseline.py's): the gaps between
+# stages doubled, 17 to 37 s, ~6 min over a repro. pip compiles file by file on one core
+# (about 1.5 of the set-up's minutes), so it installs uncompiled and compileall does it on
+# every core. Like pip, it skips the files that do not compile (vendored Python 2 tests).
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-  .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -r requirements.txt
-  .venv/bin/python -m pip install --quiet --no-deps -r requirements-nodeps.txt
-  .venv/bin/python -m pip install --quiet --no-deps -e .
+  pip=(.venv/bin/python -m pip install --quiet --no-compile)
+  "${pip[@]}" --upgrade pip
+  "${pip[@]}" -r requirements.txt
+  "${pip[@]}" --no-deps -r requirements-nodeps.txt
+  "${pip[@]}" --no-deps -e .
+  .venv/bin/python -m compileall -qq -j 0 .venv/lib >/dev/null || true
   echo "$want" > "$stamp"
 fi
