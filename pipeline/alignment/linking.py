@@ -12,6 +12,9 @@ Understands every way the QA templates and people name an entity (see
   products    "CV01S", "cv01s", "HTRV16M B0A"
   names       "the spring seat", "Spring Seat" (case-insensitive, longest match first),
               and close misspellings of a name (difflib ratio >= ``fuzzy_cutoff``)
+  content     a step by what its title says ("the leak test step", "mounting the bonnet"),
+              an operation by its action and object ("when I crimp the lead seal"), only
+              when the question names no step or operation otherwise
 
 A step or operation reference may leave the product out (it is then the graph's own), and
 names it in any case, with a space or an underscore. It links only when the graph has that
@@ -50,7 +53,7 @@ class Link:
     entity: str
     start: int          # character span in the question
     end: int
-    how: str            # "reference" (a step, operation or product) | "id" | "name" | "fuzzy"
+    how: str            # "reference" (a step, operation or product) | "id" | "name" | "fuzzy" | "content"
 
 
 def _number_value(word: str) -> int:
@@ -100,6 +103,26 @@ def _references(products: tuple[str, ...]) -> list[tuple[re.Pattern, str]]:
     return [(re.compile(before + core + after, re.I), kind) for core, kind in cores]
 
 
+_STOP = frozenset("a an and the of to in on into onto with for from at by is it its as or up off over out "
+                  "step steps op ops operation operations".split())
+_TITLE_SHARE = 0.6      # share of a step title's words a question must contain to name that step
+
+
+def _stem(word: str) -> str:
+    """A crude stem that meets its inflections: "pressing", "pressed", "press" -> "pres";
+    "fitting", "fit" -> "fit"; "mounting", "mount" -> "mount"."""
+    for suffix in ("ing", "ed", "es", "s", "e"):
+        if word.endswith(suffix) and len(word) - len(suffix) >= 3:
+            word = word[:-len(suffix)]
+            break
+    return word[:-1] if len(word) > 3 and word[-1] == word[-2] else word
+
+
+def _content_words(text: str) -> set[str]:
+    """Stems of the words of ``text`` that carry content (no articles, no "step"/"op")."""
+    return {_stem(w) for w in re.findall(r"[a-z0-9]+", text.lower().replace("_", " ")) if w not in _STOP}
+
+
 class EntityLinker:
     """Links question text to the entities of one graph."""
 
@@ -125,6 +148,10 @@ class EntityLinker:
         ids = sorted((e for e in graph.entities if graph.entity_types[e] in ("step", "operation")),
                      key=len, reverse=True)
         self._id_re = re.compile(r"(?<![\w-])(" + "|".join(re.escape(i) for i in ids) + r")(?![\w-])") if ids else None
+        # content references: a step's title words, an operation's action and objects
+        self._titles = {st: _content_words(" ".join(graph.tails(st, "hasdetail"))) for st in graph.steps()}
+        self._op_content = [(op, {_stem(a.lower()) for a in graph.tails(op, "hasaction")},
+                             set(graph.tails(op, "acts_on"))) for st in self._titles for op in graph.operations(st)]
         # "the last step" / "the last op of step 7": the highest numbers present
         self._last: dict[tuple, int] = {}
         for e in ids:
@@ -159,7 +186,43 @@ class EntityLinker:
         if not any(link.how in ("name", "id") and self.graph.entity_types[link.entity] in _NAMED_TYPES
                    for link in found):
             self._fuzzy(question, taken, claim)
+        if not any(self.graph.entity_types[link.entity] in ("step", "operation") for link in found):
+            found += self._content(question, found)
         return sorted(found, key=lambda link: link.start)
+
+    def _content(self, question: str, found: list[Link]) -> list[Link]:
+        """A step or operation named by what happens there, as an empty span at the question's
+        start (it claims no characters: the object's name keeps its own link).
+
+        An operation: the only one whose action the question says, outside the names it
+        links, on an object it links ("when I crimp the lead seal"). A step: the best share
+        of its title's words (>= _TITLE_SHARE, at least two, no tie), one of them outside
+        the linked names ("the leak test step"; not "the type of the cover plate", whose
+        name is in a title). A question that says "step" or "operations" tries the step
+        first."""
+        masked = list(question)
+        for link in found:
+            masked[link.start:link.end] = " " * (link.end - link.start)
+        outside, words = _content_words("".join(masked)), _content_words(question)
+        objects = {link.entity for link in found}
+
+        def operation() -> str | None:
+            ops = [op for op, actions, acted in self._op_content if actions & outside and acted & objects]
+            return ops[0] if len(ops) == 1 else None
+
+        def step() -> str | None:
+            scored = sorted(((len(title & words) / len(title), len(title & words), st)
+                             for st, title in self._titles.items() if title & outside), reverse=True)
+            if scored and scored[0][0] >= _TITLE_SHARE and scored[0][1] >= 2 and (
+                    len(scored) == 1 or scored[1][:2] != scored[0][:2]):
+                return scored[0][2]
+            return None
+
+        order = (step, operation) if re.search(r"\b(?:steps?|operations|ops)\b", question, re.I) else (operation, step)
+        for find in order:
+            if entity := find():
+                return [Link(entity, 0, 0, "content")]
+        return []
 
     def _reference(self, m: re.Match, kind: str) -> Link | None:
         """The step or operation a :func:`_references` match names (None: the graph has no

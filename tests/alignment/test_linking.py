@@ -72,10 +72,25 @@ def test_shop_floor_references(corpus_graphs, question, expected):
     assert EntityLinker(graph).anchors(question) == expected
 
 
+@pytest.mark.parametrize("question,expected", [
+    ("after the leak and function test, what's next?", ["CV02S_Step8"]),
+    ("which tool do I use when I press the valve seat?", ["CV02S_Operation4_2", "Valve_Seat"]),
+    ("tightening the end plug on the cv02s - which tool?", ["CV02S_Operation7_2", "End_Plug", "CV02S"]),
+    ("ops for prepping the end plug, in order?", ["End_Plug"]),        # "prep" is not "prepare": no step
+    ("list the operations of the cap, mark and pack step", ["CV02S_Step9"]),
+    ("which operations go into fitting the o-ring to the valve seat?", ["CV02S_Step3", "Valve_Seat"]),
+    ("what type is the valve seat?", ["Valve_Seat"]),          # a name inside a title names no step
+    ("what do I do with the valve body?", ["Valve_Body"]),       # five operations act on it, no action said
+])
+def test_a_step_or_operation_named_by_what_happens_there(corpus_graphs, question, expected):
+    graph = next(g for g in corpus_graphs if g.product == "CV02S")
+    assert EntityLinker(graph).anchors(question) == expected
+
+
 def test_hand_written_questions_mostly_link_their_anchor(corpus_graphs):
     # the hand-written test set's references, as its writers phrased them (85/348 linked
-    # before these rules, 311 now); what stays unlinked names a step or operation by what
-    # happens there ("the leak test step")
+    # before these rules, 311 with the shop-floor references, 329 with content references:
+    # "the leak test step", "when I crimp the lead seal")
     from pipeline.params import load_params
     from pipeline.qa.handwritten import read_handwritten
 
@@ -84,7 +99,7 @@ def test_hand_written_questions_mostly_link_their_anchor(corpus_graphs):
     records = read_handwritten(REPO / params.paths.handwritten, graphs, set(params.split.test_products))
     linkers = {gid: EntityLinker(g) for gid, g in graphs.items()}
     linked = sum(r["anchor"] in linkers[r["graph_id"]].anchors(r["input"]) for r in records)
-    assert linked >= 0.85 * len(records), f"{linked}/{len(records)}"
+    assert linked >= 0.92 * len(records), f"{linked}/{len(records)}"
 
 
 def test_no_links_in_unrelated_text(corpus_graphs):
