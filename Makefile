@@ -39,11 +39,12 @@ test-e2e: setup  ## the e2e tier: scenarios in fresh clones, the whole pipeline 
 lint: setup  ## ruff check (pyproject.toml [tool.ruff])
 	$(VENV)/ruff check .
 
-bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); anchors linked (hand-written >= 85 %); scene synthesis (>= 2 images/s); grasp episode speed
+bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); anchors linked (hand-written >= 92 %); the keyword-rule baseline beside the model; scene synthesis (>= 2 images/s); grasp episode speed
 	$(VENV)/python benchmarks/stage_times.py --profile paper --stages ingest split qa
 	$(VENV)/python benchmarks/stage_times.py --profile none --stages text_encoder graph_encoder
 	$(VENV)/python benchmarks/qa_latency.py
 	$(VENV)/python benchmarks/linking_coverage.py --show 0
+	$(VENV)/python benchmarks/keyword_rule.py
 	$(VENV)/python benchmarks/scoring_throughput.py
 	$(VENV)/python benchmarks/scene_throughput.py
 	$(VENV)/python benchmarks/grasp_episodes.py

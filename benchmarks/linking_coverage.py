@@ -4,7 +4,7 @@ For the hand-written test set (questions people wrote, data/handwritten.json) an
 stage's synthesized sets, prints the share of questions whose anchor the linker of
 :mod:`pipeline.alignment.linking` finds, per set, and for the hand-written set per anchor
 type (step, operation, product, named entity), with up to ``--show`` of its misses.
-Needs the qa stage's outputs (``dvc repro qa``). Target: hand-written >= 85 %,
+Needs the qa stage's outputs (``dvc repro qa``). Target: hand-written >= 92 %,
 synthesized 100 %.
 
     .venv/bin/python benchmarks/linking_coverage.py [--show 10]
