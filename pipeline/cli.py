@@ -97,7 +97,17 @@ def cmd_ask(args: argparse.Namespace) -> int:
         raise ConfigError("give either a question or --questions QA.json (with --out PRED.json)")
     if args.questions and not args.out:
         raise ConfigError("--questions needs --out PRED.json")
-    graph, warnings = load_user_graph(args.graph)   # a graph made elsewhere: quirks repaired, one line each
+    if Path(args.graph).suffix.lower() == ".md":     # a process sheet, parsed as the ingest stage does
+        from pipeline.graphs.document import parse_document
+
+        try:
+            graph, warnings = parse_document(args.graph).to_graph(), []
+        except DocumentErrors as e:
+            for err in e.errors:
+                print(err, file=sys.stderr)
+            return 1
+    else:
+        graph, warnings = load_user_graph(args.graph)   # a graph made elsewhere: quirks repaired, one line each
     for warning in warnings:
         print(f"warning: {warning}", file=sys.stderr)
     items = read_questions(args.questions) if args.questions else [{"input": args.question, "output": None}]
@@ -163,9 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
                                    "[{\"input\", \"prediction\", \"output\", \"seconds\"}] to --out, printing "
                                    "Acc, nLCS and wJaccard when gold answers are given.")
     p.add_argument("question", nargs="?", help="one question to answer")
-    p.add_argument("--graph", required=True, metavar="GRAPH.json",
+    p.add_argument("--graph", required=True, metavar="GRAPH.json|SHEET.md",
                    help="the graph (may be new: embedded inductively; a graph made elsewhere may have quirks: "
-                        "each repaired or ignored one is a warning line on stderr, see docs/qa-model.md)")
+                        "each repaired or ignored one is a warning line on stderr, see docs/qa-model.md), or a "
+                        "process sheet (docs/document-format.md), checked and turned into its graph as the "
+                        "ingest stage does")
     p.add_argument("--questions", metavar="QA.json", help="a QA file of questions")
     p.add_argument("--out", metavar="PRED.json", help="where to write the predictions (with --questions)")
     p.add_argument("--model", default=None, metavar="DIR",

@@ -146,3 +146,21 @@ def test_ask_prints_one_warning_a_quirk_then_answers(model_dir, tiny_qa, tmp_pat
 
     graph, _ = load_user_graph(path)
     assert out.strip() == load_qa_model(model_dir).answer(graph, records[0]["input"]).prediction
+
+
+def test_ask_reads_a_process_sheet_as_its_graph(model_dir, graph_file, tiny_doc_text, tiny_qa, tmp_path, capsys):
+    sheet = tmp_path / "TX01S.md"
+    sheet.write_text(tiny_doc_text)
+    question = tiny_qa[3][0]["input"]
+    assert main(["ask", "--graph", str(graph_file), question, "--model", str(model_dir)]) == 0
+    from_graph = capsys.readouterr().out
+    assert main(["ask", "--graph", str(sheet), question, "--model", str(model_dir)]) == 0
+    assert capsys.readouterr().out == from_graph
+
+
+def test_ask_refuses_a_bad_sheet_with_its_lines(model_dir, tiny_doc_text, tmp_path, capsys):
+    sheet = tmp_path / "TX01S.md"
+    sheet.write_text(tiny_doc_text.replace("Product:", "Produkt:"))
+    assert main(["ask", "--graph", str(sheet), "which tool?", "--model", str(model_dir)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"{sheet}:") and "Traceback" not in err
