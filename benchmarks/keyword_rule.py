@@ -5,7 +5,9 @@ The rule: link the question's entities with the model's own linker
 below whose category the graph has a fact for, about a linked entity), and answer with
 that fact (:func:`pipeline.qa.facts.graph_facts`: the anchor's neighbours by the
 category's relations). No training, no backbone. The keywords were written from the
-categories' relations and the templates' vocabulary, never from a test question.
+categories' relations and both registers' templates; their writer had read the ~40
+hand-written questions the linker then missed (linking_coverage.py's list), so the
+hand-written figure may flatter the rule a little.
 
 It scores the evaluate stage's sets (held-out products, random graphs, the hand-written
 questions) with the metrics of ``reports/qa_metrics.json`` and prints both side by side,
