@@ -4,7 +4,7 @@
 backward pass (align's, through the frozen backbone) reduce in an order that depends on
 how the threads split the work, so two trainings of one configuration drifted apart after
 a few hundred steps (docs/qa-model.md, "Determinism"). Deterministic algorithms pick the
-order-fixed kernels; on this machine they cost no measurable time. ``warn_only`` keeps the
+order-fixed kernels; on this machine they cost about 2 % of an align batch. ``warn_only`` keeps the
 CUDA paths running where an op has no deterministic kernel (PyG's scatter on CUDA): there
 torch warns instead of raising, and bit-equality is not promised.
 """

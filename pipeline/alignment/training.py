@@ -11,6 +11,7 @@ its shard of each batch and DistributedDataParallel averages the gradients.
 
 from __future__ import annotations
 
+import math
 import random
 import time
 from collections.abc import Callable, Mapping
@@ -18,7 +19,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import torch
-from transformers import get_cosine_schedule_with_warmup
 
 from pipeline.alignment.data import Example, QAInputs
 from pipeline.alignment.loss import alignment_loss
@@ -68,6 +68,19 @@ class Collator(Protocol):
                 with_targets: bool = True): ...
 
 
+def warmup_cosine(optimizer: torch.optim.Optimizer, warmup_steps: int, total_steps: int
+                  ) -> torch.optim.lr_scheduler.LambdaLR:
+    """Learning-rate factor rising linearly from 0 over ``warmup_steps``, then half a cosine
+    down to 0 at ``total_steps``: transformers' ``get_cosine_schedule_with_warmup``, whose
+    module imports the Trainer stack and peft with it (2 s of every stage process)."""
+    def factor(step: int) -> float:
+        if step < warmup_steps:
+            return step / max(1, warmup_steps)
+        progress = (step - warmup_steps) / max(1, total_steps - warmup_steps)
+        return max(0.0, 0.5 * (1.0 + math.cos(math.pi * progress)))
+    return torch.optim.lr_scheduler.LambdaLR(optimizer, factor)
+
+
 def trainable_parameters(model: torch.nn.Module) -> list[torch.nn.Parameter]:
     """Everything that requires grad: never the frozen backbone's own weights (LoRA adapters may)."""
     return [p for p in model.parameters() if p.requires_grad]
@@ -110,7 +123,7 @@ def train(model: GraphQAModel | torch.nn.Module, examples: list[Example], inputs
     params = trainable_parameters(model)
     optimizer = torch.optim.AdamW(params, lr=settings.lr, weight_decay=settings.weight_decay)
     steps = settings.epochs * len(length_bucketed_batches(examples, settings.batch_size, random.Random(0)))
-    schedule = get_cosine_schedule_with_warmup(optimizer, round(settings.warmup_fraction * steps), steps)
+    schedule = warmup_cosine(optimizer, round(settings.warmup_fraction * steps), steps)
     decoder = model.config.decoder
     forward = model
     if world.size > 1:
