@@ -10,6 +10,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -39,6 +41,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -76,6 +80,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -119,6 +125,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -159,6 +167,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -206,6 +216,8 @@ stages:
       - stages/align.py
       - pipeline/__init__.py
       - pipeline/alignment
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed
       - pipeline/encoders/__init__.py
       - pipeline/encoders/checkpoint.py
@@ -260,6 +272,8 @@ stages:
       - stages/evaluate.py
       - pipeline/__init__.py
       - pipeline/alignment
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed
       - pipeline/encoders/__init__.py
       - pipeline/encoders/checkpoint.py
@@ -317,6 +331,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -337,7 +353,7 @@ stages:
       - ${paths.comparison_train}
 
   baseline:
-    foreach: [text_triple, text_triple_lora, document, document_lora]
+    foreach: ${comparison.baselines}    # one stage a method: baseline@text_triple, baseline@document, ...
     do:
       cmd: python stages/baseline.py ${item}
       deps:
@@ -402,6 +418,8 @@ stages:
         - stages/ablate.py
         - pipeline/__init__.py
         - pipeline/alignment
+        - pipeline/baselines/__init__.py
+        - pipeline/baselines/choices.py
         - pipeline/distributed
         - pipeline/encoders/__init__.py
         - pipeline/encoders/checkpoint.py
@@ -467,7 +485,7 @@ stages:
       - pipeline/alignment/pointer.py
       - pipeline/alignment/projectors.py
       - pipeline/baselines/__init__.py
-      - pipeline/baselines/model.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -500,15 +518,8 @@ stages:
       - ${paths.qa}/random.json
       - ${paths.align_report}
       - ${paths.predictions}
-      - ${paths.baselines}/text_triple.json
-      - ${paths.baselines}/text_triple_lora.json
-      - ${paths.baselines}/document.json
-      - ${paths.baselines}/document_lora.json
-      - ${paths.ablations}/full.json
-      - ${paths.ablations}/no_gcn.json
-      - ${paths.ablations}/no_relation.json
-      - ${paths.ablations}/no_entity.json
-      - ${paths.ablations}/softmax.json    # one line a key of comparison.ablations
+      - ${paths.baselines}                # every baseline@* and ablate@* output (whatever the lists name)
+      - ${paths.ablations}
     params:
       - seed
       - align.backbone
@@ -517,6 +528,7 @@ stages:
       - align.epochs
       - comparison.test_questions
       - comparison.random_questions
+      - comparison.baselines
       - comparison.ablations
     outs:
       - ${paths.comparison_markdown}:
@@ -538,6 +550,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -571,6 +585,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/distributed/fan_out.py
@@ -620,6 +636,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py
@@ -660,6 +678,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/distributed/fan_out.py
@@ -715,6 +735,8 @@ stages:
       - pipeline/__init__.py
       - pipeline/alignment/__init__.py
       - pipeline/alignment/choices.py
+      - pipeline/baselines/__init__.py
+      - pipeline/baselines/choices.py
       - pipeline/distributed/__init__.py
       - pipeline/distributed/choices.py
       - pipeline/encoders/__init__.py

@@ -154,6 +154,11 @@ comparison:                  # the paper's Table 2 on our data (stages baseline@
   epochs: 1
   test_questions: 240        # held-out questions scored (seeded, same for every method; up to half multi-hop; null: all)
   random_questions: 150      # random-graph questions scored (seeded sample; null: all); no document exists for them
+  baselines: [text_triple, document]   # text baselines run, one stage each (baseline@METHOD) of text_triple,
+                             # text_triple_lora, document, document_lora; the +LoRA pair (x2 the training: the
+                             # backward pass runs through the backbone) scored as the plain pair on this budget
+                             # (text_triple 14.2/4.1 vs +LoRA 14.2/0.2, document 8.3/21.6 vs 8.3/19.7 acc/nLCS,
+                             # 7 min of the hour): the paper profile runs all four
   retrieval_tokens: 256      # text baselines: most tokens of triples / document lines in the prompt, always capped
                              # by the backbone's window (MiniLM 512; 256: twice our context, half the cost; paper: the whole text)
   lora:                      # the +LoRA baselines' adapters (peft) on the backbone's attention

@@ -7,7 +7,6 @@ import os
 from pathlib import Path
 
 from pipeline.alignment.inference import summarise
-from pipeline.baselines.model import METHODS
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
@@ -41,7 +40,7 @@ def main() -> None:
         multi = sum(records[i]["kind"] == "multi" for i in chosen)
         sample.append(f"{name}: {len(chosen)} of {len(records)} questions, {multi} multi-hop")
     align_report = read_json(paths.align_report)
-    baselines = {m: read_json(f"{paths.baselines}/{m}.json") for m in METHODS}
+    baselines = {m: read_json(f"{paths.baselines}/{m}.json") for m in c.baselines}
     ablations = {n: read_json(f"{paths.ablations}/{n}.json") for n in c.ablations}
     provenance = {"backbone": params.align.backbone.model_path, "decoder": params.align.decoder,
                   "hardware": hardware(params.align.device), "git_revision": git_revision(),

@@ -28,10 +28,9 @@ from torch.nn.utils.rnn import pad_sequence
 from pipeline.alignment.backbone import Backbone
 from pipeline.alignment.context import PromptLayout
 from pipeline.alignment.pointer import PointerDecoder
+from pipeline.baselines.choices import METHODS  # noqa: F401  (re-exported)
 from pipeline.errors import ConfigError
 from pipeline.params.align import AlignParams, ComparisonParams
-
-METHODS = ("text_triple", "text_triple_lora", "document", "document_lora")
 
 
 @dataclass

@@ -9,6 +9,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationError, ValidationInfo, model_validator
 
 from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, MODES
+from pipeline.baselines.choices import METHODS
 from pipeline.encoders.choices import COMPOSITIONS
 from pipeline.params.base import Device, FieldError, Section, describe, dotted
 
@@ -77,9 +78,17 @@ class ComparisonParams(Section):
     epochs: Annotated[int, Field(ge=1)]
     test_questions: Annotated[int, Field(ge=1)] | None     # held-out questions scored (null: all)
     random_questions: Annotated[int, Field(ge=1)] | None   # random-graph questions scored (null: all)
+    baselines: Annotated[list[Literal[METHODS]], Field(min_length=1)]   # text baselines run (stages baseline@*)
     retrieval_tokens: Annotated[int, Field(ge=16)]     # text baselines: most tokens of knowledge in the prompt
     lora: LoraParams
     ablations: dict[str, dict[str, Any]]   # name -> align overrides (top-level align keys; the rest as align)
+
+    @model_validator(mode="after")
+    def _baselines_once(self) -> ComparisonParams:
+        repeated = sorted({m for m in self.baselines if self.baselines.count(m) > 1})
+        if repeated:
+            raise FieldError("baselines", f"names a method more than once: {', '.join(repeated)}")
+        return self
 
 
 def with_overrides(align: AlignParams, overrides: dict[str, Any], where: str = "params.yaml",

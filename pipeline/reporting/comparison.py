@@ -140,6 +140,9 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
     if best:
         margins = ", ".join(f"{METHOD_LABELS[k]} {v:+.1f}" for k, v in report["nlcs_margin_points"].items())
         lines += ["", f"Multi-hop nLCS over the best text baseline ({METHOD_LABELS[best]}), in points: {margins}."]
+    not_run = [METHOD_LABELS[n] for n in TEXT_BASELINES if n not in report["methods"]]
+    if not_run:
+        lines += ["", f"Not run in this profile (`comparison.baselines`): {', '.join(not_run)}."]
     lines += ["", "Truncated: share of questions whose retrieved knowledge left something out; answer in "
               "context: share whose every answer entity is in the prompt (the text baselines' pointer "
               "can only choose mentioned entities; our model's tokens are chosen by the graph-token budget).",

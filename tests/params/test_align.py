@@ -9,9 +9,11 @@ import json
 import pytest
 
 from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, MODES
+from pipeline.baselines.choices import METHODS
 from pipeline.errors import ConfigError
 from pipeline.io import dumps_json
 from pipeline.params import AlignParams, BackboneParams, TextEncoderParams, load_params, validate_params, with_overrides
+from pipeline.params.align import ComparisonParams
 from tests.conftest import REPO
 from tests.params.conftest import error_of
 
@@ -24,6 +26,7 @@ def test_the_choices_are_the_alignment_packages_own():
     assert fields["ablation"].annotation.__args__ == ABLATIONS
     assert fields["projector_activation"].annotation.__args__ == ACTIVATIONS
     assert BackboneParams.model_fields["kind"].annotation.__args__ == BACKBONE_KINDS
+    assert ComparisonParams.model_fields["baselines"].annotation.__args__[0].__args__ == METHODS
 
 
 @pytest.mark.parametrize("mutate, message", [
@@ -37,6 +40,12 @@ def test_the_choices_are_the_alignment_packages_own():
     (lambda d: d["align"]["gcn"].update(dropout=1), "align.gcn.dropout: must be in [0, 1), got 1"),
     (lambda d: d["comparison"].update(retrieval_tokens=8), "comparison.retrieval_tokens: must be >= 16, got 8"),
     (lambda d: d["comparison"]["lora"].update(r=0), "comparison.lora.r: must be >= 1, got 0"),
+    (lambda d: d["comparison"].update(baselines=["text_tripel"]),
+     "comparison.baselines[0]: must be 'text_triple', 'text_triple_lora', 'document' or 'document_lora', "
+     "got 'text_tripel'"),
+    (lambda d: d["comparison"].update(baselines=[]), "comparison.baselines: must have at least 1 item, got []"),
+    (lambda d: d["comparison"].update(baselines=["document", "document"]),
+     "comparison.baselines: names a method more than once: document"),
     (lambda d: d["comparison"].update(ablations={"x": "no_gcn"}), "comparison.ablations.x: must be a mapping"),
 ])
 def test_align_and_comparison_are_checked(mutate, message):

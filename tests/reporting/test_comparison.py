@@ -88,3 +88,12 @@ def test_training_sample_covers_every_product_in_proportion():
     assert chosen == sorted(chosen) == training_sample(records, 100, 0) != training_sample(records, 100, 1)
     assert training_sample(records, None, 0) == list(range(1000))
     assert len(training_sample(records, 7, 0)) == 7
+
+
+def test_baselines_outside_the_profile_are_named_as_not_run():
+    r = report()
+    for name in ("text_triple_lora", "document_lora"):
+        del r["methods"][name]
+    md = render_markdown(r, {"scores": "plots/s.png", "latency": "plots/l.png"})
+    assert "Not run in this profile (`comparison.baselines`): Text Triple + LoRA, Document + LoRA." in md
+    assert "Not run in this profile" not in render_markdown(report(), {"scores": "s.png", "latency": "l.png"})
