@@ -384,6 +384,7 @@ stages:
         - pipeline/params
         - pipeline/progress.py
         - pipeline/qa/__init__.py
+        - pipeline/qa/facts.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
         - pipeline/reproducibility.py
@@ -468,6 +469,58 @@ stages:
         - ${paths.ablations}/${key}.json:
             cache: false
 
+  keyword_rule:       # the simplest rule that could answer (no training), on evaluate's sets
+    cmd: python stages/keyword_rule.py
+    deps:
+      - stages/keyword_rule.py
+      - pipeline/__init__.py
+      - pipeline/alignment
+      - pipeline/baselines
+      - pipeline/distributed
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/checkpoint.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/tokens.py
+      - pipeline/encoders/vocabulary.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/metrics.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/progress.py
+      - pipeline/qa/__init__.py
+      - pipeline/qa/facts.py
+      - pipeline/qa/files.py
+      - pipeline/qa/handwritten.py
+      - pipeline/qa/mentions.py
+      - pipeline/qa/sampling.py
+      - pipeline/reproducibility.py
+      - ${paths.qa}/test.json
+      - ${paths.qa}/random.json
+      - ${paths.handwritten}
+      - ${paths.graphs}
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
+    params:
+      - align.fuzzy_cutoff
+      - scoring
+      - split.test_products
+    outs:
+      - ${paths.baselines}/keyword_rule
+    metrics:
+      - ${paths.baselines}/keyword_rule.json:
+          cache: false
+
   compare:
     cmd: python stages/compare.py
     deps:
@@ -518,7 +571,8 @@ stages:
       - ${paths.qa}/random.json
       - ${paths.align_report}
       - ${paths.predictions}
-      - ${paths.baselines}                # every baseline@* and ablate@* output (whatever the lists name)
+      - ${paths.handwritten}
+      - ${paths.baselines}                # every baseline@*, ablate@* and keyword_rule output
       - ${paths.ablations}
     params:
       - seed

@@ -1,6 +1,6 @@
-"""DVC stage `compare`: the paper's comparison from the align/evaluate, baseline@* and
-ablate@* outputs -> reports/comparison.md, reports/comparison.json and the PNG plots in
-reports/comparison/plots/."""
+"""DVC stage `compare`: the paper's comparison from the align/evaluate, baseline@*, ablate@*
+and keyword_rule outputs -> reports/comparison.md, reports/comparison.json and the PNG plots
+in reports/comparison/plots/."""
 
 import json
 import os
@@ -17,6 +17,7 @@ from pipeline.reporting.plots import latency_vs_context, score_bars
 from pipeline.reporting.provenance import file_md5, git_revision, hardware
 
 PLOTS = ("scores", "latency")     # PNG files in paths.comparison_plots
+RULE = "keyword_rule"             # stage keyword_rule's outputs in paths.baselines
 
 
 def read_json(path: str | Path):
@@ -26,17 +27,28 @@ def read_json(path: str | Path):
         raise ConfigError(f"{path}: cannot read ({e}); run `dvc repro`") from None
 
 
+def predictions_of(predicted: str, records: list[dict], path: str, stage: str) -> list[dict]:
+    """A stage's predictions of the QA file at ``path``, checked to be of its records, in order."""
+    predictions = read_json(predicted)
+    if [p["input"] for p in predictions] != [r["input"] for r in records]:
+        raise ConfigError(f"{predicted} does not match {path}; rerun `dvc repro {stage}`")
+    return predictions
+
+
 def main() -> None:
     params = load_params()
     c, paths = params.comparison, params.paths
-    ours, sample = {}, []
-    for name, path in paths.qa_files().items():
-        predicted = paths.prediction_file(name)
-        records, predictions = read_json(path), read_json(predicted)
-        if [p["input"] for p in predictions] != [r["input"] for r in records]:
-            raise ConfigError(f"{predicted} does not match {path}; rerun `dvc repro evaluate`")
+    ours, rule, whole, sample = {}, {}, {}, []
+    for name, path in {**paths.qa_files(), "handwritten": paths.handwritten}.items():
+        records = read_json(path)
+        mine = predictions_of(paths.prediction_file(name), records, path, "evaluate")
+        rules = predictions_of(f"{paths.baselines}/{RULE}/{name}.json", records, path, RULE)
+        whole[name] = {"ours": summarise(mine), RULE: summarise(rules)}
+        if name == "handwritten":          # not in the paper's table: whole set only
+            continue
         chosen = comparison_sample(records, getattr(c, f"{name}_questions"), params.seed, name)
-        ours[name] = summarise([predictions[i] for i in chosen])
+        ours[name] = summarise([mine[i] for i in chosen])
+        rule[name] = summarise([rules[i] for i in chosen])
         multi = sum(records[i]["kind"] == "multi" for i in chosen)
         sample.append(f"{name}: {len(chosen)} of {len(records)} questions, {multi} multi-hop")
     align_report = read_json(paths.align_report)
@@ -47,7 +59,7 @@ def main() -> None:
                   # the lock as the stages before this one left it (compare's own entry follows)
                   "dvc_lock_md5": file_md5("dvc.lock"), "sample": "; ".join(sample), "seed": params.seed}
     report = build_comparison(ours, {"pairs": align_report["train_pairs"], "epochs": params.align.epochs},
-                              baselines, ablations, provenance)
+                              baselines, ablations, provenance, rule, whole)
     plots = {name: f"{paths.comparison_plots}/{name}.png" for name in PLOTS}
     score_bars(report["methods"], plots["scores"])
     latency_vs_context(report["methods"], plots["latency"])

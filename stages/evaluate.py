@@ -3,20 +3,16 @@ random graphs (data/qa/random.json) and the hand-written questions (data/handwri
 -> reports/qa_metrics.json and, for audit, reports/predictions/{test,random,handwritten}.json."""
 
 from pipeline.alignment.flows import evaluate_flow
-from pipeline.graphs.store import read_graphs
 from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
-from pipeline.qa.handwritten import read_handwritten
+from pipeline.qa.handwritten import scored_sets
 
 
 def main() -> None:
     params = load_params()
     paths = params.paths
-    # the hand-written set is checked against the graphs before anything is scored
-    read_handwritten(paths.handwritten, {g.graph_id: g for g in read_graphs(paths.graphs)},
-                     set(params.split.test_products))
-    qa_files = {**paths.qa_files(), "handwritten": paths.handwritten}
+    qa_files = scored_sets(paths, params.split.test_products)   # the hand-written file checked first
     result = evaluate_flow(paths.qa_model, qa_files, paths.graph_dirs, params.align.device, params.parallel,
                            params.scoring)
     with atomic_directory(paths.predictions) as tmp:

@@ -254,11 +254,12 @@ def check_comparison(root: Path, params: dict) -> None:
     """Baselines, ablations and the report: every method gets figures, the markdown's plots exist."""
     report = json.loads((root / "reports" / "comparison.json").read_text())
     assert set(report["methods"]) == {"ours", "ours_budget", "text_triple", "text_triple_lora", "document",
-                                      "document_lora"}
+                                      "document_lora", "keyword_rule"}
     assert set(report["ablations"]) == set(params["comparison"]["ablations"])
     for name, m in report["methods"].items():
         assert m["test"]["questions"] == params["comparison"]["test_questions"], name
-        assert m["test"]["context_tokens"] > 0, name
+        assert (m["test"]["context_tokens"] > 0) == (name != "keyword_rule"), name    # the rule reads no context
+    assert set(report["against_rule"]) == {"test", "random", "handwritten"}
     methods = report["methods"]
     assert methods["text_triple"]["test"]["context_tokens"] > methods["ours"]["test"]["context_tokens"]
     assert methods["document"]["random"] is None             # no document for a random graph

@@ -1,4 +1,5 @@
-"""Prefect flow of the ``baseline`` stage: train and score one text-knowledge baseline."""
+"""Prefect flows of the ``baseline`` stage (train and score one text-knowledge baseline) and
+of the ``keyword_rule`` stage (score the rule that needs no training)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pipeline.alignment.checkpoint import open_backbone
-from pipeline.alignment.flows import graphs_by_id, ground, read_records, score_engine
+from pipeline.alignment.flows import EvaluationResult, graphs_by_id, ground, read_records, score_engine
 from pipeline.alignment.training import EpochStats, TrainSettings, train
 from pipeline.baselines.data import TextInputs, TextQAEngine
+from pipeline.baselines.keyword_rule import KeywordRule
 from pipeline.baselines.model import TextModelConfig, TextQAModel
 from pipeline.errors import ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
@@ -88,4 +90,17 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
         metrics["answer_in_context_rate"] = round(sum(e.targets is not None for e in seen) / max(1, len(seen)), 4)
         out.predictions[name], out.metrics[name] = predictions, metrics
     out.seconds = time.perf_counter() - start
+    return out
+
+
+@stage_flow("keyword_rule")
+def keyword_rule_flow(qa_files: dict[str, str], graph_dirs: list[str], fuzzy_cutoff: float,
+                      scoring: ScoringParams) -> EvaluationResult:
+    """Score the keyword rule on every question of each QA file (evaluate's sets), with
+    evaluate's metrics and latency sample."""
+    graphs = graphs_by_id(graph_dirs)
+    rule = KeywordRule(fuzzy_cutoff)
+    out = EvaluationResult({}, {})
+    for name, path in qa_files.items():
+        out.predictions[name], out.metrics[name] = score_engine(name, rule, read_records(path), graphs, scoring)
     return out

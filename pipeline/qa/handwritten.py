@@ -23,6 +23,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from pipeline.graphs.graph import KnowledgeGraph
+from pipeline.graphs.store import read_graphs
+from pipeline.params.paths import PathsParams
 from pipeline.qa.facts import CATEGORIES, Fact, graph_facts
 from pipeline.qa.files import QAFileError
 
@@ -109,3 +111,11 @@ def read_handwritten(path: str | Path, graphs: Mapping[str, KnowledgeGraph], hel
             raise QAFileError(f"{where}: the same question about {record['graph_id']} appears twice")
         seen.add(key)
     return data
+
+
+def scored_sets(paths: PathsParams, held_out: Iterable[str]) -> dict[str, str]:
+    """Evaluate's sets, name -> file: the synthesized ``test`` and ``random`` and the
+    ``handwritten`` questions, whose committed file is checked against the product graphs
+    first (:func:`read_handwritten`), before anything is scored."""
+    read_handwritten(paths.handwritten, {g.graph_id: g for g in read_graphs(paths.graphs)}, set(held_out))
+    return {**paths.qa_files(), "handwritten": paths.handwritten}

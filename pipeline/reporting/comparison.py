@@ -10,6 +10,9 @@ Rows of the main table (held-out products, the comparison sample of questions):
     ours                 the `align` model (align.train_pairs x align.epochs)
     ours_budget          the same model trained on the baselines' budget (ablation `full`)
     text_triple ...      the text baselines (comparison.train_pairs x comparison.epochs)
+    keyword_rule         no training: keywords pick the fact category, the graph answers
+                         (pipeline/baselines/keyword_rule.py); also scored on every question
+                         of each set beside ours (``against_rule``)
 """
 
 from __future__ import annotations
@@ -20,8 +23,9 @@ SCORES = ("accuracy", "nlcs", "wjaccard")
 METHOD_LABELS = {
     "ours": "AssemMate (ours)", "ours_budget": "AssemMate (ours), baselines' budget",
     "text_triple": "Text Triple", "text_triple_lora": "Text Triple + LoRA",
-    "document": "Document", "document_lora": "Document + LoRA",
+    "document": "Document", "document_lora": "Document + LoRA", "keyword_rule": "Keyword rule (no training)",
 }
+SET_LABELS = {"test": "held-out products", "random": "random graphs", "handwritten": "hand-written"}
 ABLATION_LABELS = {"full": "full model", "no_gcn": "w/o GCN", "no_relation": "w/o relation",
                    "no_entity": "w/o entity", "softmax": "softmax projector output"}
 TEXT_BASELINES = ("text_triple", "text_triple_lora", "document", "document_lora")
@@ -63,12 +67,14 @@ def random_levels(metrics: dict | None) -> dict[str, dict] | None:
 
 
 def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict], ablations: dict[str, dict],
-                     provenance: dict) -> dict[str, Any]:
+                     provenance: dict, rule: dict | None = None, whole_sets: dict | None = None) -> dict[str, Any]:
     """The report's JSON.
 
     ``ours``: set name -> metrics of the align model on the comparison sample;
     ``ours_training``: its train pairs and epochs; ``baselines``/``ablations``: the
-    ``baseline@*`` / ``ablate@*`` stages' JSON by method / variant name.
+    ``baseline@*`` / ``ablate@*`` stages' JSON by method / variant name; ``rule``: set
+    name -> the keyword rule's metrics on the comparison sample; ``whole_sets``: set name
+    -> ``{"ours": metrics, "keyword_rule": metrics}`` on every question of the set.
     """
     methods: dict[str, dict] = {"ours": {"training": ours_training, "test": row(ours.get("test")),
                                          "random": row(ours.get("random"))}}
@@ -87,6 +93,10 @@ def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict]
                              "test": row(b.get("test")), "random": row(b.get("random")),
                              "not_scored": b.get("not_scored", {})}
             random[name] = random_levels(b.get("random"))
+    if rule is not None:
+        methods["keyword_rule"] = {"training": {"pairs": 0, "epochs": 0}, "test": row(rule.get("test")),
+                                   "random": row(rule.get("random"))}
+        random["keyword_rule"] = random_levels(rule.get("random"))
     ablation_rows = {name: {"overrides": a["overrides"], "test": row(a.get("test")), "random": row(a.get("random"))}
                      for name, a in ablations.items()}
     text_nlcs = {n: methods[n]["test"]["nlcs"] for n in TEXT_BASELINES
@@ -97,8 +107,10 @@ def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict]
         test = methods.get(key, {}).get("test") or {}
         if best is not None and test.get("nlcs") is not None:
             margins[key] = round(100 * (test["nlcs"] - text_nlcs[best]), 1)
+    against_rule = {name: {k: row(m.get(k)) for k in ("ours", "keyword_rule")}
+                    for name, m in (whole_sets or {}).items()}
     return {"provenance": provenance, "methods": methods, "ablations": ablation_rows, "random_by_level": random,
-            "best_text_baseline": best, "nlcs_margin_points": margins,
+            "best_text_baseline": best, "nlcs_margin_points": margins, "against_rule": against_rule,
             "paper": {"methods": PAPER, "ablations": PAPER_ABLATIONS, "random": PAPER_RANDOM}}
 
 
@@ -129,7 +141,8 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     for key, m in report["methods"].items():
         t, p = m["test"] or {}, report["paper"]["methods"].get(key)
-        training = f"{m['training']['pairs']} pairs x {m['training']['epochs']} ep"
+        training = (f"{m['training']['pairs']} pairs x {m['training']['epochs']} ep" if m["training"]["pairs"]
+                    else "none")
         lines.append(
             f"| {METHOD_LABELS[key]} | {training} | {_num(t.get('context_tokens'))} [{_paper(p, 'context_tokens')}] | "
             f"{_num(t.get('seconds_per_question'), 3)} [{_paper(p, 'seconds_per_question')}] | "
@@ -143,6 +156,7 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
     not_run = [METHOD_LABELS[n] for n in TEXT_BASELINES if n not in report["methods"]]
     if not_run:
         lines += ["", f"Not run in this profile (`comparison.baselines`): {', '.join(not_run)}."]
+    lines += _against_rule(report["against_rule"])
     lines += ["", "Truncated: share of questions whose retrieved knowledge left something out; answer in "
               "context: share whose every answer entity is in the prompt (the text baselines' pointer "
               "can only choose mentioned entities; our model's tokens are chosen by the graph-token budget).",
@@ -168,3 +182,29 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
               f"wJaccard {paper['wjaccard']}. The document baselines are not scored on random graphs: no "
               "process sheet exists for a recombined graph.", ""]
     return "\n".join(lines)
+
+
+def _against_rule(sets: dict[str, dict]) -> list[str]:
+    """The whole-set table of ours beside the keyword rule, and who wins each score."""
+    if not sets:
+        return []
+    lines = ["", "## Against the simplest rule, every question of each set", "",
+             "The keyword rule (no training; `pipeline/baselines/keyword_rule.py`): keywords pick the fact "
+             "category, our linker the entity, the graph the answer. Its keywords were written after reading "
+             "the hand-written questions the linker missed, so its hand-written figures may flatter it.", "",
+             "| set | questions | Acc ours / rule | nLCS ours / rule | wJaccard ours / rule | "
+             "multi-hop exact ours / rule |", "|---|---|---|---|---|---|"]
+    verdicts = []
+    for name, pair in sets.items():
+        ours, rule = pair["ours"] or {}, pair["keyword_rule"] or {}
+        cells = [f"{_pct(ours.get(k))} / {_pct(rule.get(k))}" for k in (*SCORES, "multi_hop_exact")]
+        lines.append(f"| {SET_LABELS.get(name, name)} | {ours.get('questions', '–')} | " + " | ".join(cells) + " |")
+        wins = []
+        for k, label in (("accuracy", "Acc"), ("nlcs", "nLCS")):
+            a, b = ours.get(k), rule.get(k)
+            if a is not None and b is not None:
+                wins.append(f"{label} {'ours' if a > b else 'the rule' if b > a else 'a tie'} "
+                            f"({100 * (a - b):+.1f} points)")
+        if wins:
+            verdicts.append(f"{SET_LABELS.get(name, name)}: " + ", ".join(wins))
+    return lines + ["", "Who wins: " + "; ".join(verdicts) + "."] if verdicts else lines

@@ -97,3 +97,19 @@ def test_baselines_outside_the_profile_are_named_as_not_run():
     md = render_markdown(r, {"scores": "plots/s.png", "latency": "plots/l.png"})
     assert "Not run in this profile (`comparison.baselines`): Text Triple + LoRA, Document + LoRA." in md
     assert "Not run in this profile" not in render_markdown(report(), {"scores": "s.png", "latency": "l.png"})
+
+
+def test_the_keyword_rule_is_a_row_and_is_set_beside_ours_on_every_question():
+    r = report()
+    rule = {"test": metrics(0.8, 0.9, 0, 0.001), "random": metrics(0.7, 0.8, 0, 0.001, levels=True)}
+    whole = {"test": {"ours": metrics(0.9, 0.7, 125, 0.05), "keyword_rule": metrics(0.88, 0.86, 0, 0.001)},
+             "handwritten": {"ours": metrics(0.5, 0.6, 125, 0.05), "keyword_rule": metrics(0.7, 0.6, 0, 0.001)}}
+    r = build_comparison({"test": metrics(0.9, 0.8, 125, 0.05)}, {"pairs": 6000, "epochs": 3}, {}, {},
+                         r["provenance"], rule, whole)
+    assert list(r["methods"]) == ["ours", "keyword_rule"] and r["methods"]["keyword_rule"]["test"]["nlcs"] == 0.9
+    assert r["random_by_level"]["keyword_rule"]["step"]["accuracy"] == 0.7
+    md = render_markdown(r, {"scores": "s.png", "latency": "l.png"})
+    assert "| Keyword rule (no training) | none | 0.0 [–] | 0.001 [–] | 80.0 [–] | 90.0 [–] |" in md
+    assert "| held-out products | 10 | 90.0 / 88.0 | 70.0 / 86.0 | 70.0 / 86.0 | – / – |" in md
+    assert ("Who wins: held-out products: Acc ours (+2.0 points), nLCS the rule (-16.0 points); "
+            "hand-written: Acc the rule (-20.0 points), nLCS a tie (+0.0 points).") in md
