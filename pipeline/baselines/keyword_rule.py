@@ -53,8 +53,6 @@ DEFAULT = {"operation": "acts_on", "step": "operations_of_step", "product": "ste
            "part": "type", "tool": "type"}
 
 
-
-
 class KeywordRule:
     """Answers questions about any prepared graph: keyword -> category -> the anchor's fact."""
 
