@@ -39,7 +39,7 @@ test-e2e: setup  ## the e2e tier: scenarios in fresh clones, the whole pipeline 
 lint: setup  ## ruff check (pyproject.toml [tool.ruff])
 	$(VENV)/ruff check .
 
-bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); anchors linked (hand-written >= 92 %); the keyword-rule baseline beside the model; scene synthesis (>= 2 images/s); grasp episode speed
+bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder stages default (< 300 s); QA latency (< 0.05 s); anchors linked (hand-written >= 92 %); the keyword-rule baseline beside the model; scene synthesis (>= 2 images/s); grasp episode speed; the backbone's matrix product in GFLOP/s
 	$(VENV)/python benchmarks/stage_times.py --profile paper --stages ingest split qa
 	$(VENV)/python benchmarks/stage_times.py --profile none --stages text_encoder graph_encoder
 	$(VENV)/python benchmarks/qa_latency.py
@@ -48,3 +48,4 @@ bench: setup  ## stage timings: data stages at paper scale (< 60 s), encoder sta
 	$(VENV)/python benchmarks/scoring_throughput.py
 	$(VENV)/python benchmarks/scene_throughput.py
 	$(VENV)/python benchmarks/grasp_episodes.py
+	$(VENV)/python benchmarks/backbone_matmul.py
