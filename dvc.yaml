@@ -241,6 +241,7 @@ stages:
       - pipeline/params
       - pipeline/progress.py
       - pipeline/qa/__init__.py
+      - pipeline/qa/facts.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
       - pipeline/reproducibility.py
@@ -444,6 +445,7 @@ stages:
         - pipeline/params
         - pipeline/progress.py
         - pipeline/qa/__init__.py
+        - pipeline/qa/facts.py
         - pipeline/qa/mentions.py
         - pipeline/qa/sampling.py
         - pipeline/reproducibility.py
@@ -536,6 +538,7 @@ stages:
       - pipeline/alignment/linking.py
       - pipeline/alignment/model.py
       - pipeline/alignment/pointer.py
+      - pipeline/alignment/program.py
       - pipeline/alignment/projectors.py
       - pipeline/baselines/__init__.py
       - pipeline/baselines/choices.py
@@ -560,6 +563,7 @@ stages:
       - pipeline/params
       - pipeline/progress.py
       - pipeline/qa/__init__.py
+      - pipeline/qa/facts.py
       - pipeline/qa/mentions.py
       - pipeline/qa/sampling.py
       - pipeline/reporting/__init__.py

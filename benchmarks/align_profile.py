@@ -2,7 +2,8 @@
 
 Builds the default-profile model (untrained) and times the parts of N training batches of
 data/qa/train.json: collation, graph tokens (GCN + projectors), prompt assembly, the frozen
-backbone's forward pass, the pointer, the loss, the backward pass and the optimiser step.
+backbone's forward pass, the decoder head (pointer or program), the loss, the backward pass and
+the optimiser step.
 
     .venv/bin/python benchmarks/align_profile.py [-n 20] [--threads 2]
 """
@@ -39,16 +40,16 @@ def main() -> int:
     graphs = graphs_by_id(paths.graph_dirs)
     torch.manual_seed(0)
     model, inputs = build_qa_model(p, dictionary, semantic, paths.graph_encoder)
-    examples = [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"])
+    examples = [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"], r["category"], r["anchor"])
                 for r in read_records(paths.qa_file("train"))[:2000]]
-    examples = [e for e in examples if e.targets is not None]
+    examples = [e for e in examples if e.trainable(p.decoder)]
     batches = length_bucketed_batches(examples, p.batch_size, random.Random(0))[:args.n]
     optimizer = torch.optim.AdamW([q for q in model.parameters() if q.requires_grad], lr=p.lr)
-    parts = dict.fromkeys(["collate", "graph tokens", "prompt", "backbone", "pointer", "loss", "backward", "step"], 0.0)
+    parts = dict.fromkeys(["collate", "graph tokens", "prompt", "backbone", "decoder", "loss", "backward", "step"], 0.0)
     model.train()
     for indices in batches:
         marks = [time.perf_counter()]
-        batch = inputs.collate([examples[j] for j in indices], graphs, "pointer")
+        batch = inputs.collate([examples[j] for j in indices], graphs, p.decoder)
         marks.append(time.perf_counter())
         graph = list(model.graph_token_embeddings(batch).split(batch.token_counts))
         marks.append(time.perf_counter())
@@ -60,9 +61,12 @@ def main() -> int:
         out = model.backbone(embeds, mask)
         marks.append(time.perf_counter())
         keys, allowed, query = model.pointer_inputs(batch, Encoded(embeds, out.hidden, out.logits, prompt_end, graph))
-        logits = model.pointer(keys, allowed, query, batch.pointer_targets)
+        if model.pointer is not None:
+            logits, targets = model.pointer(keys, allowed, query, batch.pointer_targets), batch.pointer_targets
+        else:
+            logits, targets = model.program(keys, allowed, query), batch.program_targets
         marks.append(time.perf_counter())
-        loss = alignment_loss(logits, batch.pointer_targets, p.penalty_lambda, p.penalty_k, p.penalty_max_ratio)
+        loss = alignment_loss(logits, targets, p.penalty_lambda, p.penalty_k, p.penalty_max_ratio)
         marks.append(time.perf_counter())
         optimizer.zero_grad(set_to_none=True)
         loss.total.backward()

@@ -8,7 +8,7 @@
 from __future__ import annotations
 
 MODES = ("anchored", "paper")                              # where the structural rows come from
-DECODERS = ("pointer", "generate")                         # how an answer is read off the backbone
+DECODERS = ("pointer", "program", "generate")              # how an answer is read off the backbone
 ABLATIONS = ("none", "no_gcn", "no_relation", "no_entity")  # the paper's Table 3 (see model.py)
 ACTIVATIONS = ("softmax", "none")                          # on each projector's output
 BACKBONE_KINDS = ("encoder", "causal")                     # AutoModel | AutoModelForCausalLM

@@ -3,7 +3,7 @@
 :class:`QAInputs` is shared by training and inference, so both see a question the same
 way: link its entities (:class:`EntityLinker`), choose the graph tokens that fit the context
 budget (:func:`select_graph_tokens`), tokenise the task text, and point the gold answer
-entities at their token indices.
+entities (and, for the program decoder, the gold fact's anchor) at their token indices.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from pipeline.alignment.generation import answer_ids
 from pipeline.alignment.linking import EntityLinker
 from pipeline.alignment.model import ANCHOR_FEATURES, ORDER_FREQUENCIES, STRUCTURE_FEATURES, Batch
 from pipeline.alignment.pointer import target_sequences
+from pipeline.alignment.program import anchor_target, program_targets
 from pipeline.encoders.link_prediction import NUM_RELATIONS, RELATION_INDEX, GraphData, to_graph_data
 from pipeline.encoders.tokens import VectorLookup
 from pipeline.encoders.vocabulary import Dictionary
@@ -41,6 +42,15 @@ class Example:
     answer: list[str]              # gold entities in order ([] when unknown)
     targets: list[int] | None      # their token indices; None if one is outside the tokens
     context_length: int
+    category: str | None = None    # the fact asked for (program decoder; None when unknown)
+    anchor: int | None = None      # the fact's anchor's token index; None if unknown or outside the tokens
+
+    def trainable(self, decoder: str) -> bool:
+        """Whether the example can be trained on: its answer (pointer, generate) or its
+        query (program: category and anchor) lies in its tokens."""
+        if decoder == "program":
+            return self.category is not None and self.anchor is not None
+        return self.targets is not None
 
 
 def structure_features(graph: KnowledgeGraph, data: GraphData) -> torch.Tensor:
@@ -108,7 +118,10 @@ class QAInputs:
             self._linkers[graph.graph_id] = EntityLinker(graph, self.fuzzy_cutoff)
         return self._linkers[graph.graph_id]
 
-    def example(self, graph: KnowledgeGraph, question: str, answer: list[str] | None = None) -> Example:
+    def example(self, graph: KnowledgeGraph, question: str, answer: list[str] | None = None,
+                category: str | None = None, anchor: str | None = None) -> Example:
+        """``question`` grounded in ``graph``; ``answer``, ``category`` and ``anchor`` (the gold
+        fact, for training) are located among its tokens."""
         anchors = self.linker(graph).anchors(question)
         text = self.layout.text_ids(self.tokenizer, question)
         budget = self.layout.graph_budget(self.context_tokens, len(text), self.max_graph_tokens)
@@ -120,7 +133,7 @@ class QAInputs:
         targets = [index[a] for a in answer] if all(a in index for a in answer) else None
         in_context = sum(self.in_context(graph, n) for n in tokens)
         return Example(graph.graph_id, question, anchors, tokens, text, answer, targets,
-                       self.layout.length(in_context, len(text)))
+                       self.layout.length(in_context, len(text)), category, anchor_target(tokens, anchor))
 
     def in_context(self, graph: KnowledgeGraph, token: str) -> bool:
         """Whether the backbone reads ``token`` (under no_entity, entities are candidates only)."""
@@ -159,6 +172,8 @@ class QAInputs:
         if with_targets:
             if decoder == "pointer":
                 batch.pointer_targets = target_sequences([e.targets or [] for e in examples], width)
+            elif decoder == "program":
+                batch.program_targets = program_targets([e.category for e in examples], [e.anchor for e in examples])
             else:
                 batch.answer_ids = [torch.tensor(answer_ids(self.tokenizer, e.answer), dtype=torch.long)
                                     for e in examples]

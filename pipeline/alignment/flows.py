@@ -49,7 +49,7 @@ class AlignResult:
     semantic: torch.Tensor
     curve: list[EpochStats]
     examples: int                  # trained on
-    outside_budget: int            # pairs dropped: an answer entity outside the question's tokens
+    outside_budget: int            # pairs dropped: an answer entity (program: the anchor) outside the tokens
     mean_context: float
     trainable_parameters: int
     seconds: float
@@ -61,7 +61,8 @@ def ground(inputs: QAInputs, records: list[dict], graphs: dict[str, KnowledgeGra
     missing = sorted({r["graph_id"] for r in records} - set(graphs))
     if missing:
         raise ConfigError(f"QA records name unknown graphs, e.g. {missing[:3]}; rerun the split and qa stages")
-    return [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"]) for r in records]
+    return [inputs.example(graphs[r["graph_id"]], r["input"], r["answer_entities"], r.get("category"), r.get("anchor"))
+            for r in records]
 
 
 @stage_flow("align")
@@ -86,10 +87,11 @@ def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, grap
     seed_torch(seed)
     model, inputs = build_qa_model(params, dictionary, semantic, graph_encoder_dir)
     grounded = ground(inputs, records, graphs)
-    examples = [e for e in grounded if e.targets is not None]
+    examples = [e for e in grounded if e.trainable(params.decoder)]
     trainable = sum(p.numel() for n, p in model.named_parameters() if not n.startswith("backbone."))
-    logger.info("%s mode, %s decoder: %d pairs, %d with every answer entity in the context, %d trainable "
-                "parameters", params.mode, params.decoder, len(grounded), len(examples), trainable)
+    logger.info("%s mode, %s decoder: %d pairs, %d with every answer entity (program: the anchor) in the "
+                "context, %d trainable parameters", params.mode, params.decoder, len(grounded), len(examples),
+                trainable)
     settings = TrainSettings.from_params(params, seed=seed)
     curve = train(model, examples, inputs, graphs, settings, log=logger.info, label=label)
     return AlignResult(model.cpu(), dictionary, semantic, curve, len(examples), len(grounded) - len(examples),

@@ -24,9 +24,10 @@ import torch
 from pipeline.alignment.data import Example, QAInputs
 from pipeline.alignment.generation import SEPARATOR, greedy_generate
 from pipeline.alignment.model import GraphQAModel
+from pipeline.alignment.program import FactIndex
 from pipeline.errors import GraphError
 from pipeline.graphs.graph import KnowledgeGraph
-from pipeline.metrics import accuracy, nlcs, weighted_jaccard
+from pipeline.metrics import accuracy, entity_sequence, nlcs, weighted_jaccard
 from pipeline.progress import Progress
 
 # names -> semantic vectors, for names outside the dictionary (the text encoder)
@@ -47,9 +48,13 @@ class QAEngine:
         self.model, self.inputs = model.eval(), inputs
         self.max_answer_tokens, self.constrain = max_answer_tokens, constrain
         self.embed_names = embed_names
+        self._facts: dict[str, FactIndex] = {}
 
     def prepare(self, graph: KnowledgeGraph) -> None:
-        """Embed the graph's names the dictionary has not seen (once per name)."""
+        """Embed the graph's names the dictionary has not seen (once per name) and index its
+        facts (program decoder): what loading a graph costs once."""
+        if self.model.program is not None:
+            self.facts(graph)
         names = [*graph.entities, *graph.relations]
         missing = [n for n in names if n not in self.inputs.semantic.index and n not in self.inputs.extra_semantic]
         if missing:
@@ -68,28 +73,42 @@ class QAEngine:
     @torch.no_grad()
     def answer_batch(self, questions: list[tuple[KnowledgeGraph, str]]) -> list[Answer]:
         """The answers of :meth:`answer` for many (graph, question) pairs in one padded batch
-        (pointer decoder; a generating model answers them one at a time), untimed."""
+        (pointer and program decoders; a generating model answers them one at a time), untimed."""
         model = self.model
-        if model.pointer is None:
+        if model.config.decoder == "generate":
             return [replace(self.answer(g, q), seconds=None) for g, q in questions]
         examples = [self.inputs.example(g, q) for g, q in questions]
         graphs = {g.graph_id: g for g, _ in questions}
-        batch = self.inputs.collate(examples, graphs, "pointer", with_targets=False).to(model.device)
-        keys, mask, query = model.pointer_inputs(batch, model.encode(batch))
         answers = []
-        for example, picks in zip(examples, model.pointer.decode(keys, mask, query)):
-            entities = [example.tokens[i] for i in picks]
+        for example, entities in zip(examples, self._choose(examples, graphs)):
             answers.append(Answer(SEPARATOR.join(entities), entities, example.context_length, None))
         return answers
 
+    def _choose(self, examples: list[Example], graphs: Mapping[str, KnowledgeGraph]) -> list[list[str]]:
+        """Each example's answer entities from one padded batch (pointer or program decoder)."""
+        model = self.model
+        batch = self.inputs.collate(examples, graphs, model.config.decoder, with_targets=False).to(model.device)
+        keys, mask, query = model.pointer_inputs(batch, model.encode(batch))
+        if model.pointer is not None:
+            return [[e.tokens[i] for i in picks] for e, picks in zip(examples, model.pointer.decode(keys, mask, query))]
+        category, anchor = model.program.log_probs(keys, mask, query)
+        return [self.facts(graphs[e.graph_id]).execute(category[b], anchor[b], e.tokens, e.question)
+                for b, e in enumerate(examples)]
+
+    def facts(self, graph: KnowledgeGraph) -> FactIndex:
+        """The graph's facts by (category, anchor), built once a graph (program decoder)."""
+        index = self._facts.get(graph.graph_id)
+        if index is None or index.graph is not graph:
+            index = self._facts[graph.graph_id] = FactIndex(graph)
+        return index
+
     def _decode(self, example: Example, graph: KnowledgeGraph) -> tuple[list[str], str]:
         model = self.model
+        if model.config.decoder != "generate":
+            entities = self._choose([example], {graph.graph_id: graph})[0]
+            return entities, SEPARATOR.join(entities)
         batch = self.inputs.collate([example], {graph.graph_id: graph}, model.config.decoder,
                                     with_targets=False).to(model.device)
-        if model.pointer is not None:
-            keys, mask, query = model.pointer_inputs(batch, model.encode(batch))
-            entities = [example.tokens[i] for i in model.pointer.decode(keys, mask, query)[0]]
-            return entities, SEPARATOR.join(entities)
         prompt = model.prompt_sequences(batch)[0][0][None]        # [1, L, H]
         candidates = [n for n in example.tokens if n in graph.entity_types] if self.constrain else None
         prediction, entities = greedy_generate(model, prompt, model.backbone.tokenizer, self.max_answer_tokens,
@@ -163,8 +182,15 @@ def score_records(engine: Answerer, records: list[dict], graphs: Mapping[str, Kn
 def summarise(predictions: list[dict]) -> dict:
     """Metrics of a predictions list (see :func:`score_records`), and of its parts where the
     records say: per random-graph ``level`` (``by_level``), per template ``register``
-    (``by_register``) and for templates seen in training or held out (``by_template``)."""
+    (``by_register``) and for templates seen in training or held out (``by_template``);
+    multi-hop questions by the gold answer's length (``multi_hop_by_answer_length``: 1, 2-3, 4+)."""
     out = _metrics(predictions)
+    multi = [p for p in predictions if p.get("kind") == "multi"]
+    if multi:
+        groups: dict[str, list[dict]] = {}
+        for p in multi:
+            groups.setdefault(answer_length_group(p["output"]), []).append(p)
+        out["multi_hop_by_answer_length"] = {g: _metrics(groups[g]) for g in ANSWER_LENGTHS if g in groups}
     for key, field, name in (("by_level", "level", str), ("by_register", "register", str),
                              ("by_template", "template_seen", lambda seen: "seen" if seen else "held_out")):
         groups = sorted({name(p[field]) for p in predictions if p.get(field) is not None})
@@ -172,6 +198,15 @@ def summarise(predictions: list[dict]) -> dict:
             out[key] = {g: _metrics([p for p in predictions if p.get(field) is not None and name(p[field]) == g])
                         for g in groups}
     return out
+
+
+ANSWER_LENGTHS = ("1", "2-3", "4+")
+
+
+def answer_length_group(output: str) -> str:
+    """The answer-length group of a gold answer (entities joined by ", ")."""
+    n = len(entity_sequence(output))
+    return "1" if n <= 1 else "2-3" if n <= 3 else "4+"
 
 
 def _metrics(predictions: list[dict]) -> dict:

@@ -18,11 +18,13 @@ and the decoder reads h:
 
     pointer   keys = h + E_G at the graph-token positions, query = mean of h over the
               text; picks entity tokens one at a time until stop (:class:`PointerDecoder`)
+    program   the same keys and query choose a fact category and its anchor entity, and
+              the graph answers with that fact, whole and in its order (:class:`ProgramDecoder`)
     generate  a causal backbone continues the prompt with the answer's tokens
               (:mod:`pipeline.alignment.generation`)
 
-Only the GCN (anchored), the projectors, ``<kg_start>``/``<kg_end>`` and the pointer are
-trained; :meth:`trainable_state` is what a checkpoint stores.
+Only the GCN (anchored), the projectors, ``<kg_start>``/``<kg_end>`` and the decoder head
+(pointer or program) are trained; :meth:`trainable_state` is what a checkpoint stores.
 
 Ablations (``ModelConfig.ablation``, the paper's Table 3):
 
@@ -44,6 +46,7 @@ from pipeline.alignment.backbone import Backbone
 from pipeline.alignment.choices import ABLATIONS, DECODERS, MODES  # noqa: F401  (re-exported)
 from pipeline.alignment.context import PromptLayout
 from pipeline.alignment.pointer import PointerDecoder
+from pipeline.alignment.program import ProgramDecoder
 from pipeline.alignment.projectors import GraphTokenProjector
 from pipeline.encoders.compgcn import CompGCNEncoder
 from pipeline.encoders.link_prediction import NUM_RELATIONS
@@ -94,6 +97,7 @@ class Batch:
     edge_type: Tensor | None = None       # anchored: [E]
     structural: Tensor | None = None      # paper: [S, d_s]
     pointer_targets: Tensor | None = None  # [B, T] (pointer.target_sequences)
+    program_targets: Tensor | None = None  # [B, 2] category, anchor token (program.program_targets)
     answer_ids: list[Tensor] | None = None  # generate: B x [a_i] answer ids ending with EOS
 
     def to(self, device: torch.device) -> "Batch":
@@ -128,6 +132,7 @@ class GraphQAModel(nn.Module):
         self.kg_start = nn.Parameter(torch.randn(hidden) * scale)
         self.kg_end = nn.Parameter(torch.randn(hidden) * scale)
         self.pointer = PointerDecoder(hidden, config.max_answer_entities) if config.decoder == "pointer" else None
+        self.program = ProgramDecoder(hidden) if config.decoder == "program" else None
         self.layout = PromptLayout.for_tokenizer(backbone.tokenizer, backbone.kind == "causal")
 
     # ---- parameters ------------------------------------------------------------------
@@ -214,14 +219,16 @@ class GraphQAModel(nn.Module):
     def forward(self, batch: Batch) -> tuple[Tensor, Tensor]:
         """Training logits and targets for :func:`~pipeline.alignment.loss.alignment_loss`.
 
-        pointer: logits [B, T, M + 1], targets [B, T]; generate: logits [B, A, V] of the
-        answer positions, targets [B, A] (padding ``-100``).
+        pointer: logits [B, T, M + 1], targets [B, T]; program: logits [B, 2, W], targets
+        [B, 2]; generate: logits [B, A, V] of the answer positions, targets [B, A] (padding ``-100``).
         """
         with_answers = self.config.decoder == "generate"
         encoded = self.encode(batch, with_answers=with_answers)
         if self.pointer is not None:
             keys, mask, query = self.pointer_inputs(batch, encoded)
             return self.pointer(keys, mask, query, batch.pointer_targets), batch.pointer_targets
+        if self.program is not None:
+            return self.program(*self.pointer_inputs(batch, encoded)), batch.program_targets
         rows, targets = [], []
         logits = encoded.logits
         for b, answer in enumerate(batch.answer_ids):

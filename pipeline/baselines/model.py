@@ -48,9 +48,13 @@ class TextModelConfig:
 
     @classmethod
     def from_params(cls, method: str, align: AlignParams, comparison: ComparisonParams) -> TextModelConfig:
-        """A baseline on align's decoder and answer length with the comparison's LoRA settings."""
+        """A baseline on align's decoder and answer length with the comparison's LoRA settings.
+
+        Under align's program decoder the baselines keep the pointer (no program decoder is
+        built over a text prompt's candidates): their rows are the paper's text baselines."""
         lora = comparison.lora
-        return cls(method, align.decoder, align.max_answer_entities, lora.r, lora.alpha, tuple(lora.target_modules))
+        decoder = "pointer" if align.decoder == "program" else align.decoder
+        return cls(method, decoder, align.max_answer_entities, lora.r, lora.alpha, tuple(lora.target_modules))
 
     @property
     def source(self) -> str:

@@ -35,7 +35,8 @@ class AlignParams(Section):
 
     mode: Literal[MODES]               # anchored: CompGCN over name vectors + mention flags (ours) | paper
     backbone: BackboneParams
-    decoder: Literal[DECODERS]         # pointer: picks entity tokens | generate: free text (causal backbones)
+    decoder: Literal[DECODERS]         # pointer: picks entity tokens | program: picks a fact (category, anchor)
+                                       # the graph answers | generate: free text (causal backbones)
     constrain_generation: bool         # generate: only the graph's entity names can be produced
     max_answer_tokens: Annotated[int, Field(ge=1)]     # generate: longest answer in tokens
     max_answer_entities: Annotated[int, Field(ge=1)]   # pointer: longest answer list
@@ -60,7 +61,7 @@ class AlignParams(Section):
     @model_validator(mode="after")
     def _generate_needs_causal(self) -> AlignParams:
         if self.decoder == "generate" and self.backbone.kind != "causal":
-            raise FieldError("decoder", f"must be pointer with backbone.kind {self.backbone.kind!r} (generate "
+            raise FieldError("decoder", f"must be pointer or program with backbone.kind {self.backbone.kind!r} (generate "
                                         f"needs a causal backbone), got {self.decoder!r}")
         return self
 

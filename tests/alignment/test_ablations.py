@@ -17,7 +17,8 @@ QUESTION = "What does TX01S_Operation2_1 act on?"
 def grounded(ablation, tiny_bert_dir, tiny_qa):
     graph, dictionary, semantic, _ = tiny_qa
     torch.manual_seed(0)
-    model, inputs = build_qa_model(align_params(tiny_bert_dir, ablation=ablation), dictionary, semantic)
+    model, inputs = build_qa_model(align_params(tiny_bert_dir, ablation=ablation, decoder="pointer"), dictionary,
+                                   semantic)
     example = inputs.example(graph, QUESTION, ["Spring_Seat"])
     batch = inputs.collate([example], {graph.graph_id: graph}, "pointer")
     return graph, model, example, batch

@@ -25,8 +25,8 @@ def trained(p, tiny_qa, graph_encoder_dir=None):
     graph, dictionary, semantic, records = tiny_qa
     torch.manual_seed(0)
     model, inputs = build_qa_model(p, dictionary, semantic, graph_encoder_dir)
-    examples = [inputs.example(graph, r["input"], r["answer_entities"]) for r in records]
-    assert all(e.targets is not None for e in examples)
+    examples = [inputs.example(graph, r["input"], r["answer_entities"], r["category"], r["anchor"]) for r in records]
+    assert all(e.trainable(p.decoder) for e in examples)
     before = {k: v.clone() for k, v in model.backbone.state_dict().items()}
     curve = train(model, examples, inputs, {graph.graph_id: graph}, settings(p))
     return model, inputs, before, curve
@@ -49,7 +49,7 @@ def test_training_overfits_20_examples_and_leaves_the_backbone_unchanged(tiny_qa
 def test_pointer_answers_only_graph_entities_untrained(tiny_bert_dir, tiny_qa):
     graph, dictionary, semantic, records = tiny_qa
     torch.manual_seed(1)
-    model, inputs = build_qa_model(align_params(tiny_bert_dir), dictionary, semantic)
+    model, inputs = build_qa_model(align_params(tiny_bert_dir, decoder="pointer"), dictionary, semantic)
     engine = QAEngine(model, inputs)
     for r in records:
         answer = engine.answer(graph, r["input"])

@@ -30,7 +30,7 @@ def _fit(backbone_dir, tiny_qa, batch_size: int) -> tuple[list[float], list[floa
     p = align_params(backbone_dir, epochs=6, batch_size=batch_size)
     torch.manual_seed(0)
     model, inputs = build_qa_model(p, dictionary, semantic)
-    examples = [inputs.example(graph, r["input"], r["answer_entities"]) for r in records]
+    examples = [inputs.example(graph, r["input"], r["answer_entities"], r["category"], r["anchor"]) for r in records]
     settings = TrainSettings.from_params(p, seed=0)
     curve = train(model, examples, inputs, {graph.graph_id: graph}, settings)
     trained = torch.cat([t.detach().flatten() for t in model.trainable_state().values()])
