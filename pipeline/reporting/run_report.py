@@ -135,6 +135,9 @@ def qa_section(r: ReportInputs) -> str:
                  _pct(m["wjaccard"]), _pct(m.get("multi_hop_exact"))]
                 for name, set_metrics in metrics.items() for key in ("by_register", "by_template")
                 for group, m in set_metrics.get(key, {}).items()]
+    lengths = [[name, group, m["multi_hop"], _pct(m["nlcs"]), _pct(m["wjaccard"]), _pct(m.get("multi_hop_exact"))]
+               for name, set_metrics in metrics.items()
+               for group, m in set_metrics.get("multi_hop_by_answer_length", {}).items()]
     return "\n".join([
         "## Question answering",
         f"The `align` stage trained on {align['train_pairs']} pairs ({align['mode']} mode, {align['decoder']} "
@@ -149,6 +152,9 @@ def qa_section(r: ReportInputs) -> str:
         "", "### By phrasing: template register, and templates seen in training or held out", "",
         _table(["set", "questions asked", "questions", "Acc", "nLCS", "wJaccard", "multi-hop exact"], phrasing)
         if phrasing else "no set records its phrasing.",
+        "", "### Multi-hop by answer length (gold entities)", "",
+        _table(["set", "answer length", "questions", "nLCS", "wJaccard", "exact"], lengths)
+        if lengths else "no multi-hop questions.",
         "", "### Accuracy by question category", "",
         _table(["category", *metrics], by_category)])
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from pipeline.alignment.checkpoint import build_qa_model
-from pipeline.alignment.inference import QAEngine, score_records
+from pipeline.alignment.inference import QAEngine, answer_length_group, score_records, summarise
 from pipeline.alignment.pointer import IGNORE
 from pipeline.alignment.program import CATEGORY_INDEX, FactIndex, choose_fact, program_targets
 from pipeline.alignment.training import TrainSettings, train
@@ -88,3 +88,14 @@ def test_training_loss_has_two_choices_a_question_and_falls(tiny_bert_dir, tiny_
         assert torch.isfinite(logits[b, 1, targets[b, 1]]) and torch.isfinite(logits[b, 0, targets[b, 0]])
     curve = train(model, examples, inputs, {graph.graph_id: graph}, TrainSettings.from_params(p, seed=0))
     assert curve[-1].loss < 0.5 * curve[0].loss
+
+
+def test_multi_hop_is_summarised_by_the_gold_answers_length():
+    def p(output, prediction, kind="multi"):
+        return {"input": "q", "prediction": prediction, "output": output, "kind": kind, "context_length": 10}
+    predictions = [p("A", "A"), p("A, B", "A, B"), p("A, B, C", "A"), p("A, B, C, D", "A, B, C, D"), p("A", "B", "single")]
+    groups = summarise(predictions)["multi_hop_by_answer_length"]
+    assert list(groups) == ["1", "2-3", "4+"]
+    assert [groups[g]["multi_hop"] for g in groups] == [1, 2, 1]
+    assert groups["2-3"]["multi_hop_exact"] == 0.5 and groups["4+"]["nlcs"] == 1.0
+    assert answer_length_group("A, B, C") == "2-3" and answer_length_group("") == "1"
