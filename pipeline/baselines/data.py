@@ -72,7 +72,11 @@ class TextInputs:
                                  "(random graphs have no document)")
         return self._chunks[graph.graph_id]
 
-    def example(self, graph: KnowledgeGraph, question: str, answer: list[str] | None = None) -> TextExample:
+    def example(self, graph: KnowledgeGraph, question: str, answer: list[str] | None = None,
+                category: str | None = None, anchor: str | None = None) -> TextExample:
+        """``question`` with its retrieved knowledge; ``category`` and ``anchor`` (the gold
+        fact, which :func:`pipeline.alignment.flows.ground` passes to any model's inputs) are
+        not used: the baselines' pointer learns from the answer alone."""
         if graph.graph_id not in self._linkers:
             self._linkers[graph.graph_id] = EntityLinker(graph, self.fuzzy_cutoff)
         anchors = self._linkers[graph.graph_id].anchors(question)

@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from pipeline.alignment.backbone import load_backbone
+from pipeline.alignment.flows import ground
 from pipeline.alignment.inference import score_records
 from pipeline.alignment.training import TrainSettings, train
 from pipeline.baselines.data import TextInputs, TextQAEngine
@@ -37,7 +38,7 @@ def runs(positions: list[int]) -> list[list[int]]:
 
 
 def fit(model, inputs, graph, records, epochs, lr=3e-3):
-    examples = [inputs.example(graph, r["input"], r["answer_entities"]) for r in records]
+    examples = ground(inputs, records, {graph.graph_id: graph})     # as the baseline stage grounds them
     settings = TrainSettings(epochs, 4, lr, 0.0, 0.0, 1.0, 1e-5, 10, 0.1, 0)
     return examples, train(model, examples, inputs, {graph.graph_id: graph}, settings)
 
