@@ -5,7 +5,7 @@ data/qa/train.json: collation, graph tokens (GCN + projectors), prompt assembly,
 backbone's forward pass, the decoder head (pointer or program), the loss, the backward pass and
 the optimiser step.
 
-    .venv/bin/python benchmarks/align_profile.py [-n 20] [--threads 2]
+    .venv/bin/python benchmarks/align_profile.py [-n 20] [--threads 2] [--decoder pointer|program]
 """
 
 from __future__ import annotations
@@ -31,10 +31,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-n", type=int, default=20, help="batches to time")
     parser.add_argument("--threads", type=int, default=torch.get_num_threads())
+    parser.add_argument("--decoder", choices=("pointer", "program"), help="default: align.decoder")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     params = load_params()
     p, paths = params.align, params.paths
+    if args.decoder:
+        p = p.model_copy(update={"decoder": args.decoder})
     dictionary = Dictionary.load(f"{paths.semantic}/dictionary.json")
     _, semantic, _ = load_vectors(f"{paths.semantic}/vectors.safetensors")
     graphs = graphs_by_id(paths.graph_dirs)
@@ -76,7 +79,8 @@ def main() -> int:
         for name, start, end in zip(parts, marks, marks[1:]):
             parts[name] += end - start
     total = sum(parts.values())
-    print(f"{len(batches)} batches of {p.batch_size}, {args.threads} thread(s): {total / len(batches):.3f} s a batch")
+    print(f"{p.decoder} decoder, {len(batches)} batches of {p.batch_size}, {args.threads} thread(s): "
+          f"{total / len(batches):.3f} s a batch")
     print(", ".join(f"{name} {100 * t / total:.0f} %" for name, t in parts.items()))
     return 0
 
