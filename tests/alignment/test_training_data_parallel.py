@@ -27,7 +27,9 @@ def _free_port() -> int:
 def _fit(backbone_dir, tiny_qa, batch_size: int) -> tuple[list[float], list[float], torch.Tensor]:
     """(loss curve, accuracy curve, the trained parameters as one vector)."""
     graph, dictionary, semantic, records = tiny_qa
-    p = align_params(backbone_dir, epochs=6, batch_size=batch_size)
+    # the pointer: its variable-length target lists weight unequal shards hardest, and a tiny
+    # random encoder learns it within 6 epochs (the program decoder's category head does not)
+    p = align_params(backbone_dir, epochs=6, batch_size=batch_size, decoder="pointer")
     torch.manual_seed(0)
     model, inputs = build_qa_model(p, dictionary, semantic)
     examples = [inputs.example(graph, r["input"], r["answer_entities"], r["category"], r["anchor"]) for r in records]
