@@ -61,8 +61,8 @@ class AlignParams(Section):
     @model_validator(mode="after")
     def _generate_needs_causal(self) -> AlignParams:
         if self.decoder == "generate" and self.backbone.kind != "causal":
-            raise FieldError("decoder", f"must be pointer or program with backbone.kind {self.backbone.kind!r} (generate "
-                                        f"needs a causal backbone), got {self.decoder!r}")
+            raise FieldError("decoder", f"must be pointer or program with backbone.kind {self.backbone.kind!r} "
+                                        f"(generate needs a causal backbone), got {self.decoder!r}")
         return self
 
 

@@ -130,9 +130,9 @@ def _paper(p: dict | None, key: str) -> str:
 def render_markdown(report: dict, plots: dict[str, str]) -> str:
     """The report as markdown; ``plots``: name -> path relative to the markdown file."""
     prov = report["provenance"]
+    text_decoder = "; the text baselines keep the pointer" if prov["decoder"] == "program" else ""
     lines = ["# Comparison: graph tokens vs. knowledge as text", "",
-             f"Backbone `{prov['backbone']}` ({prov['decoder']} decoder"
-             f"{'; the text baselines keep the pointer' if prov['decoder'] == 'program' else ''}) on {prov['hardware']}; "
+             f"Backbone `{prov['backbone']}` ({prov['decoder']} decoder{text_decoder}) on {prov['hardware']}; "
              f"git `{prov['git_revision']}`, md5 of dvc.lock before this report `{prov['dvc_lock_md5']}`. "
              "All rows: one `dvc repro` of the default profile; scores on the same seeded question sample "
              f"({prov['sample']}). Paper numbers (LLaMA-3-8B, GPU, its own data) in brackets, for reference.", "",

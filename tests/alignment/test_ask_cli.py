@@ -22,8 +22,8 @@ def model_dir(tiny_bert_dir, tiny_qa, tmp_path):
     p = align_params(tiny_bert_dir, epochs=5)
     torch.manual_seed(0)
     model, inputs = build_qa_model(p, dictionary, semantic)
-    train(model, [inputs.example(graph, r["input"], r["answer_entities"], r["category"], r["anchor"]) for r in records], inputs,
-          {graph.graph_id: graph}, settings(p))
+    examples = [inputs.example(graph, r["input"], r["answer_entities"], r["category"], r["anchor"]) for r in records]
+    train(model, examples, inputs, {graph.graph_id: graph}, settings(p))
     save_qa_model(tmp_path / "qa", model, p, load_params().text_encoder, dictionary, semantic)
     return tmp_path / "qa"
 

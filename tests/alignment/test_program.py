@@ -93,7 +93,8 @@ def test_training_loss_has_two_choices_a_question_and_falls(tiny_bert_dir, tiny_
 def test_multi_hop_is_summarised_by_the_gold_answers_length():
     def p(output, prediction, kind="multi"):
         return {"input": "q", "prediction": prediction, "output": output, "kind": kind, "context_length": 10}
-    predictions = [p("A", "A"), p("A, B", "A, B"), p("A, B, C", "A"), p("A, B, C, D", "A, B, C, D"), p("A", "B", "single")]
+    predictions = [p("A", "A"), p("A, B", "A, B"), p("A, B, C", "A"), p("A, B, C, D", "A, B, C, D"),
+                   p("A", "B", "single")]
     groups = summarise(predictions)["multi_hop_by_answer_length"]
     assert list(groups) == ["1", "2-3", "4+"]
     assert [groups[g]["multi_hop"] for g in groups] == [1, 2, 1]

@@ -35,7 +35,8 @@ def test_the_choices_are_the_alignment_packages_own():
     (lambda d: d["align"].update(fuzzy_cutoff=0), "align.fuzzy_cutoff: must be in (0, 1], got 0"),
     (lambda d: d["align"].update(train_pairs=0), "align.train_pairs: must be null or >= 1, got 0"),
     (lambda d: d["align"].update(decoder="generate"),
-     "align.decoder: must be pointer or program with backbone.kind 'encoder' (generate needs a causal backbone), got 'generate'"),
+     "align.decoder: must be pointer or program with backbone.kind 'encoder' (generate needs a causal backbone), "
+     "got 'generate'"),
     (lambda d: d["align"]["backbone"].update(kind="seq2seq"), "align.backbone.kind: must be 'encoder' or 'causal'"),
     (lambda d: d["align"]["gcn"].update(dropout=1), "align.gcn.dropout: must be in [0, 1), got 1"),
     (lambda d: d["comparison"].update(retrieval_tokens=8), "comparison.retrieval_tokens: must be >= 16, got 8"),
@@ -57,7 +58,8 @@ def test_align_and_comparison_are_checked(mutate, message):
     ({"ablation": "no_graph"}, "comparison.ablations.odd.ablation: must be 'none', 'no_gcn', 'no_relation' or "
                                "'no_entity', got 'no_graph'"),
     ({"context_tokens": 4}, "comparison.ablations.odd.context_tokens: must be >= 8, got 4"),
-    ({"decoder": "generate"}, "comparison.ablations.odd.decoder: must be pointer or program with backbone.kind 'encoder'"),
+    ({"decoder": "generate"},
+     "comparison.ablations.odd.decoder: must be pointer or program with backbone.kind 'encoder'"),
 ])
 def test_every_ablation_is_checked_as_align_overrides_at_load_time(overrides, message):
     assert error_of(lambda d: d["comparison"]["ablations"].update(odd=overrides)).startswith(f"params.yaml: {message}")
