@@ -34,13 +34,11 @@ from functools import lru_cache
 
 from pipeline.graphs import schema
 from pipeline.graphs.graph import KnowledgeGraph
-from pipeline.qa.mentions import ORDINALS
+from pipeline.qa.mentions import CARDINALS, ORDINALS
 
 _ORDINAL = {w: i for i, w in enumerate(ORDINALS) if i}
 _ORD = "|".join(sorted(_ORDINAL, key=len, reverse=True)) + r"|\d+(?:st|nd|rd|th)"
-_CARDINAL = {w: i for i, w in enumerate(("zero", "one", "two", "three", "four", "five", "six", "seven", "eight",
-                                           "nine", "ten", "eleven", "twelve", "thirteen", "fourteen", "fifteen"))
-             if i}
+_CARDINAL = {w: i for i, w in enumerate(CARDINALS) if i}
 _NUMBER = r"\d+|" + "|".join(sorted(_CARDINAL, key=len, reverse=True))
 _LAST = ("last", "final")
 _NAMED_TYPES = ("part", "tool", "workspace")
@@ -95,7 +93,7 @@ def _references(products: tuple[str, ...]) -> list[tuple[re.Pattern, str]]:
             cores.append((rf"\b(?:the\s+)?{op}\s+(?:of|in|on)\s+(?:the\s+)?{step}\b", "op"))   # op 2 of step 3
             cores.append((rf"\b(?:the\s+)?{step}{inside}{sep}(?:the\s+)?{op}\b", "op"))     # step 3, second op
     cores += [
-        (rf"(?<![\w.])(?P<step>\d+)\.(?P<op>\d+)(?![\w.]){_MEASURE}", "op"),               # 9.3
+        (rf"(?<![\w.])(?P<step>\d+)\.(?P<op>\d+)(?!\w|\.\w){_MEASURE}", "op"),            # 9.3, "9.3."
         (rf"\b{steps[0]}\b", "step"),                                                       # step 7, step three
         (rf"\b(?:the\s+)?{steps[1]}\b", "step"),                                            # the 4th step
         (rf"\b(?:the\s+)?(?:{'|'.join(_LAST)})\s+step\b", "last"),                          # the last step

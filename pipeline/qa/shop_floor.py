@@ -31,6 +31,9 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "in {x} what object do I work on?",
         "give me the object {x} works on",
         "what's being worked on in {x}, which part or tool?",
+        "{x} - what's getting {acted}?",
+        "which piece gets {acted} in {x}?",
+        "in {x}, what am I supposed to have {acted}?",
     ),
     "acts_to": (
         "{x} - where does it go?",
@@ -53,6 +56,8 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "before I start {x}, which tool should I have in hand?",
         "which tool from the kit for {x}?",
         "what tool am I working with in {x}?",
+        "{x}: what do I {action} it with?",
+        "what tool to {action} with in {x}?",
     ),
     "part_used": (
         "consumables for {x}?",
@@ -98,6 +103,7 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "how am I supposed to do {x}, per the sheet?",
         "instruction text for {x}?",
         "anything special to know for {x}? what's the instruction say",
+        "is there a note on {x}?",
     ),
     "next_step": (
         "after {x}, what step?",

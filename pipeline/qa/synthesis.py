@@ -20,24 +20,48 @@ Record fields (``data/qa/*.json``; ``input``/``output`` are the published AssemM
 from __future__ import annotations
 
 import random
+import string
 from collections import Counter
 from typing import Any
 
 from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.metrics import LIST_SEPARATOR
 from pipeline.qa import mentions
-from pipeline.qa.facts import Fact, graph_facts
+from pipeline.qa.facts import PAST_PARTICIPLE, Fact, graph_facts
 from pipeline.qa.templates import TEMPLATES, template_ids, template_register, template_text
 
 QARecord = dict[str, Any]
 
+# "what gets {acted} in op 2.1?": every action's past participle
+PARTICIPLE = {**PAST_PARTICIPLE, "loosen": "loosened", "cool": "cooled", "lubricate": "lubricated",
+              "clean": "cleaned", "inspect": "inspected", "adjust": "adjusted", "remove": "removed",
+              "test": "tested", "mark": "marked", "pack": "packed"}
+
+
+def template_fields(graph: KnowledgeGraph, fact: Fact) -> dict[str, str]:
+    """What a template may use besides ``{x}``: the fact's slots, and for an operation with
+    one action that action as ``{action}`` ("press") and ``{acted}`` ("pressed"), the way
+    people ask "what gets pressed in op 2.1?" or "which tool do I press with?"."""
+    fields = dict(fact.slots)
+    actions = graph.tails(fact.anchor, "hasaction") if graph.entity_types[fact.anchor] == "operation" else []
+    if len(actions) == 1 and actions[0] in PARTICIPLE:
+        fields.update(action=actions[0], acted=PARTICIPLE[actions[0]])
+    return fields
+
+
+def fits(template_id: str, fields: dict[str, str]) -> bool:
+    """Whether every field of the template (besides ``{x}``) is in ``fields``."""
+    names = {name for _, name, _, _ in string.Formatter().parse(template_text(template_id)) if name}
+    return names - {"x"} <= fields.keys()
+
 
 def render_question(graph: KnowledgeGraph, fact: Fact, template_id: str, style: str,
                     rng: random.Random) -> tuple[str, str]:
-    """(question, anchor mention) for ``fact`` in ``template_id`` and mention ``style``."""
-    mention = mentions.render(fact.anchor, graph.entity_types[fact.anchor], style, rng)
+    """(question, anchor mention) for ``fact`` in ``template_id`` (which must :func:`fits` the
+    fact's :func:`template_fields`) and mention ``style``."""
+    mention = mentions.render(fact.anchor, graph.entity_types[fact.anchor], style, rng, graph.product)
     template = template_text(template_id)
-    text = template.format(x=mention, **dict(fact.slots))
+    text = template.format(x=mention, **template_fields(graph, fact))
     if template.startswith("{x}"):      # the mention stays as written ("op 2.1 of CV01S - which tool?")
         return text, mention
     return text[0].upper() + text[1:], mention
@@ -83,7 +107,11 @@ def sample_graph_questions(graph: KnowledgeGraph, n: int, allowed_templates: set
         attempts += 1
         category = rng.choice(categories)
         fact = rng.choice(by_category[category])
-        record = make_record(graph, fact, rng.choice(templates[category]), rng.choice(mentions.STYLES), seen, rng)
+        fields = template_fields(graph, fact)
+        choices = [t for t in templates[category] if fits(t, fields)]
+        if not choices:
+            continue
+        record = make_record(graph, fact, rng.choice(choices), rng.choice(mentions.STYLES), seen, rng)
         records.setdefault(record["input"], record)
     return list(records.values())
 
@@ -100,7 +128,10 @@ def exhaustive_graph_questions(graph: KnowledgeGraph, allowed_templates: set[str
         facts = [facts[i] for i in sorted(rng.sample(range(len(facts)), cap))]
     out = []
     for fact in facts:
-        choices = [t for t in template_ids(fact.category) if t in allowed_templates]
+        fields = template_fields(graph, fact)
+        choices = [t for t in template_ids(fact.category) if t in allowed_templates and fits(t, fields)]
+        if not choices:     # only templates that need a field this fact lacks are allowed
+            continue
         out.append(make_record(graph, fact, rng.choice(choices), rng.choice(mentions.STYLES), seen, rng))
     return out
 

@@ -1,7 +1,9 @@
 """Question templates in two registers, at least 8 per category in each.
 
 ``{x}`` is the anchor's mention (an id or words, see :mod:`pipeline.qa.mentions`); other
-fields come from :attr:`Fact.slots`. Template ids are ``<category>/<index>`` over a
+fields come from :func:`pipeline.qa.synthesis.template_fields` (a fact's slots; an
+operation's ``{action}`` and ``{acted}``), and a template is only used for facts that have
+its fields. Template ids are ``<category>/<index>`` over a
 category's formal templates (below) followed by its shop-floor ones
 (:data:`pipeline.qa.shop_floor.SHOP_FLOOR`, short informal questions as fitters type them).
 A seeded share of each category's templates *in each register* is held out of training
@@ -29,6 +31,7 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "Which assembly action belongs to {x}?",
         "In {x}, what action is applied?",
         "What kind of action is {x}?",
+        "Tell me what is done in {x}.",
     ),
     "acts_on": (
         "What does {x} act on?",
@@ -39,6 +42,9 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "What is the object of {x}?",
         "Name the item that {x} acts upon.",
         "In {x}, which object is worked on?",
+        "Which object is {acted} in {x}?",
+        "What gets {acted} in {x}?",
+        "Name the part or tool that is {acted} during {x}.",
     ),
     "acts_to": (
         "What does {x} act to?",
@@ -59,6 +65,8 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "With which tool is {x} done?",
         "For {x}, which tool is needed?",
         "What is the tool of {x}?",
+        "Which tool is used to {action} in {x}?",
+        "To {action} in {x}, which tool is needed?",
     ),
     "part_used": (
         "Which auxiliary part is used in {x}?",
@@ -99,6 +107,8 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "What are the details of {x}?",
         "Which note belongs to {x}?",
         "How should {x} be done according to the sheet?",
+        "Is there a note for {x}?",
+        "Does {x} come with a written instruction?",
     ),
     "next_step": (
         "What is the next step after {x}?",

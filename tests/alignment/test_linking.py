@@ -35,7 +35,7 @@ def test_every_word_form_links_to_its_entity(corpus_graphs):
         linker = EntityLinker(graph)
         for entity in graph.entities:
             etype = graph.entity_types[entity]
-            for form in word_forms(entity, etype):
+            for form in word_forms(entity, etype, graph.product):
                 assert entity in linker.anchors(f"What about {form}?"), (entity, form)
 
 
@@ -54,6 +54,7 @@ def test_generated_test_questions_link_their_anchor(corpus_graphs):
     ("op 2.1 on the htrv16m b0a, what gets cleaned?", ["HTRV16M_B0A_Operation2_1"]),
     ("HTRV16M_B0A 8.5, what goes under the screw heads?", ["HTRV16M_B0A_Operation8_5"]),
     ("tool for op 6.3?", ["HTRV16M_B0A_Operation6_3"]),                  # the graph's own product
+    ("Name the tool needed for HTRV16M_B0A 6.3.", ["HTRV16M_B0A_Operation6_3"]),   # a full stop after it
     ("HTRV16M B0A step 10 op 3, which tools?", ["HTRV16M_B0A_Operation10_3"]),
     ("htrv16m_b0a step 6, fourth op - what sits there?", ["HTRV16M_B0A_Operation6_4"]),
     ("the third op of step 8 on the HTRV16M B0A", ["HTRV16M_B0A_Operation8_3"]),
