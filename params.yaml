@@ -69,7 +69,7 @@ split:
   subgraphs: 148             # random contiguous step runs cut from the training graphs (paper: 12 -> 148)
   min_steps: 2               # shortest subgraph, in steps
   max_steps: 5               # longest subgraph, in steps (always shorter than its product)
-  random_graphs_per_level: 10    # random graphs at step level and again at operation level
+  random_graphs_per_level: 10    # random graphs at each level: step, operation, combination (pipeline/graphs/random_graphs.py)
   random_min_steps: 4        # size range of a random graph, in steps
   random_max_steps: 8
 

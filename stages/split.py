@@ -1,6 +1,7 @@
 """DVC stage `split`: data/graphs/ -> data/subgraphs/, data/random_graphs/, data/splits.json."""
 
 from pipeline.graphs.flows import split_flow
+from pipeline.graphs.random_graphs import novel_share
 from pipeline.graphs.store import write_graphs
 from pipeline.io import atomic_write_json
 from pipeline.orchestration import run_stage
@@ -27,6 +28,9 @@ def main() -> None:
         "train_subgraphs": len(result.subgraphs),
         "test_graphs": len(result.test),
         **{f"random_{level}_graphs": len(graphs) for level, graphs in result.random.items()},
+        # share of a level's operations whose (action, objects, destinations, tools) no training operation has
+        **{f"random_{level}_novel_operations": round(novel_share(graphs, result.train), 3)
+           for level, graphs in result.random.items()},
         "subgraph_steps_mean": round(sum(len(g.steps()) for g in result.subgraphs) / max(1, len(result.subgraphs)), 3),
     })
 

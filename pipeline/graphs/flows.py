@@ -91,7 +91,7 @@ class SplitResult:
 @stage_task()
 def random_graphs_task(sources: list[KnowledgeGraph], count: int, min_steps: int, max_steps: int,
                        seed: int, taken_ids: list[str]) -> dict[str, list[KnowledgeGraph]]:
-    """Both levels in one task: they share the set of taken ids, so ids are unique across levels."""
+    """Every level in one task: they share the set of taken ids, so ids are unique across levels."""
     taken = set(taken_ids)
     return {level: random_graphs(sources, level, count, min_steps, max_steps, seed, taken) for level in LEVELS}
 
@@ -100,7 +100,7 @@ def random_graphs_task(sources: list[KnowledgeGraph], count: int, min_steps: int
 def split_flow(graph_dir: str, test_products: list[str], subgraphs: int, min_steps: int,
                max_steps: int, random_per_level: int, random_min_steps: int, random_max_steps: int,
                seed: int) -> SplitResult:
-    """Train/test split by product, training subgraphs, random graphs at both levels.
+    """Train/test split by product, training subgraphs, random graphs at every level.
 
     Flows take paths and parameters, never graphs: Prefect records flow parameters.
     """

@@ -170,16 +170,18 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
         lines.append(f"| {ABLATION_LABELS.get(name, name)} | {_num(t.get('context_tokens'))} | "
                      f"{_pct(t.get('accuracy'))} [{_paper(p, 'accuracy')}] | {_pct(t.get('nlcs'))} "
                      f"[{_paper(p, 'nlcs')}] | {_pct(t.get('wjaccard'))} [{_paper(p, 'wjaccard')}] |")
+    # the levels the random graphs were made at (pipeline/graphs/random_graphs.py), in their order
+    level_names = list(dict.fromkeys(lvl for levels in report["random_by_level"].values() if levels for lvl in levels))
+    header = " | ".join(f"{lvl} {score}" for lvl in level_names for score in ("Acc", "nLCS", "wJaccard"))
     lines += ["", "## Random graphs, by level", "",
-              "| method | step Acc | step nLCS | step wJaccard | operation Acc | operation nLCS | operation wJaccard |",
-              "|---|---|---|---|---|---|---|"]
+              f"| method | {header} |", "|---" * (1 + 3 * len(level_names)) + "|"]
     for key, levels in report["random_by_level"].items():
         if not levels:
             continue
-        cells = [_pct(levels.get(lvl, {}).get(s)) for lvl in ("step", "operation") for s in SCORES]
+        cells = [_pct(levels.get(lvl, {}).get(s)) for lvl in level_names for s in SCORES]
         lines.append(f"| {METHOD_LABELS[key]} | " + " | ".join(cells) + " |")
     paper = report["paper"]["random"]
-    lines += ["", f"Paper, both levels together: Acc {paper['accuracy']}, nLCS {paper['nlcs']}, "
+    lines += ["", f"Paper, its two levels (step, operation) together: Acc {paper['accuracy']}, nLCS {paper['nlcs']}, "
               f"wJaccard {paper['wjaccard']}. The document baselines are not scored on random graphs: no "
               "process sheet exists for a recombined graph.", ""]
     return "\n".join(lines)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
 from pipeline.errors import ConfigError
 from pipeline.graphs.graph import KnowledgeGraph, operation_attributes
-from pipeline.graphs.random_graphs import random_graphs
+from pipeline.graphs.random_graphs import donors_by_relation, novel_share, random_graphs, recombine
 from pipeline.graphs.subgraphs import sample_subgraphs, step_run
 
 
@@ -40,7 +42,7 @@ def test_sample_subgraphs_distinct_seeded_and_bounded(corpus_graphs):
         sample_subgraphs(train[:1], 500, 2, 3, seed=0)
 
 
-@pytest.mark.parametrize("level", ["step", "operation"])
+@pytest.mark.parametrize("level", ["step", "operation", "combination"])
 def test_random_graphs_are_valid_and_use_new_ids(corpus_graphs, level):
     taken = {g.product for g in corpus_graphs}
     before = set(taken)
@@ -52,6 +54,30 @@ def test_random_graphs_are_valid_and_use_new_ids(corpus_graphs, level):
         KnowledgeGraph.from_dict(g.to_dict())  # round trip re-validates against the schema
         for op in g.all_operations():
             assert g.tails(op, "hasaction") and g.tails(op, "acts_on")
+
+
+def test_only_the_combination_level_makes_operations_never_seen(corpus_graphs):
+    taken = {g.product for g in corpus_graphs}
+    copies = random_graphs(corpus_graphs, "operation", 6, 4, 8, seed=0, taken_ids=taken)
+    mixed = random_graphs(corpus_graphs, "combination", 6, 4, 8, seed=0, taken_ids=taken)
+    assert novel_share(copies, corpus_graphs) == 0.0            # every operation a verbatim copy
+    assert novel_share(mixed, corpus_graphs) > 0.9
+    again = random_graphs(corpus_graphs, "combination", 6, 4, 8, seed=0, taken_ids={g.product for g in corpus_graphs})
+    assert [g.to_dict()["triples"] for g in mixed] == [g.to_dict()["triples"] for g in again]
+
+
+def test_a_recombined_operation_keeps_its_shape_and_note_and_names_no_tail_twice(corpus_graphs):
+    g = corpus_graphs[0]
+    ops = [(h, op) for h in corpus_graphs for op in h.all_operations()]
+    donors = donors_by_relation(ops)
+    rng = random.Random(0)
+    for op in g.all_operations():
+        shape = operation_attributes(g, op)
+        new = recombine(shape, donors, rng)
+        assert list(dict.fromkeys(r for r, _, _ in new)) == list(dict.fromkeys(r for r, _, _ in shape))
+        assert [a for a in new if a[0] == "hasdetail"] == [a for a in shape if a[0] == "hasdetail"]
+        tails = [t for _, t, _ in new]
+        assert len(tails) == len(set(tails)) or tails == [t for _, t, _ in shape]
 
 
 def test_products_too_short_for_a_run_are_skipped(corpus_graphs, tiny_graph):

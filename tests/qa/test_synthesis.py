@@ -11,7 +11,7 @@ from collections import defaultdict
 
 import pytest
 
-from pipeline.graphs.random_graphs import random_graphs
+from pipeline.graphs.random_graphs import LEVELS, random_graphs
 from pipeline.graphs.subgraphs import sample_subgraphs
 from pipeline.io import dumps_json
 from pipeline.qa.facts import CATEGORIES, graph_facts
@@ -98,8 +98,7 @@ def test_every_test_question_is_answerable_from_its_graph(corpus_graphs, seen_he
 def test_subgraph_and_random_questions_are_answerable(corpus_graphs, seen_held):
     seen, held = seen_held
     subs = sample_subgraphs(corpus_graphs[:12], 40, 2, 5, seed=1)
-    rand = (random_graphs(corpus_graphs, "step", 3, 4, 8, 0, set())
-            + random_graphs(corpus_graphs, "operation", 3, 4, 8, 0, set()))
+    rand = [g for level in LEVELS for g in random_graphs(corpus_graphs, level, 3, 4, 8, 0, set())]
     for g in subs + rand:
         check_answerable(g, sample_graph_questions(g, 60, seen, seen, seed=0, tag="train"))
 
