@@ -554,6 +554,7 @@ stages:
       - pipeline/errors.py
       - pipeline/graphs/__init__.py
       - pipeline/graphs/graph.py
+      - pipeline/graphs/random_graphs.py
       - pipeline/graphs/schema.py
       - pipeline/grasping/__init__.py
       - pipeline/grasping/choices.py

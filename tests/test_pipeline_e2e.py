@@ -263,7 +263,7 @@ def check_comparison(root: Path, params: dict) -> None:
     methods = report["methods"]
     assert methods["text_triple"]["test"]["context_tokens"] > methods["ours"]["test"]["context_tokens"]
     assert methods["document"]["random"] is None             # no document for a random graph
-    assert set(report["random_by_level"]["ours"]) == {"step", "operation"}
+    assert set(report["random_by_level"]["ours"]) == {"step", "operation", "combination"}
     ablations = report["ablations"]
     assert ablations["no_relation"]["test"]["context_tokens"] < ablations["full"]["test"]["context_tokens"]
     markdown = (root / "reports" / "comparison.md").read_text()

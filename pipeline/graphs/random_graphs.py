@@ -90,21 +90,18 @@ def recombine(shape: Attributes, donors: dict[str, list[Attributes]], rng: rando
               tries: int = 8) -> Attributes:
     """An operation with ``shape``'s relations, each relation's tails taken whole from a
     random source operation that has it (so a multi-valued relation stays one operation's
-    list). A donor whose tail another relation of the operation already names is redrawn
-    (an object is not its own destination); after ``tries`` the shape's own tails stay."""
+    list). No entity is named twice (an object is not its own destination): a donor that
+    would repeat one is redrawn, after ``tries`` the shape's own tails stand in, and if they
+    repeat one too the relation is left out. Action and object come first in a shape and
+    never collide, so every operation keeps both."""
     out: Attributes = []
     relations = list(dict.fromkeys(r for r, _, _ in shape))
     for relation in relations:
         own = [a for a in shape if a[0] == relation]
-        choice = own
-        if relation not in _KEPT:
-            named = {t for _, t, _ in out}
-            for _ in range(tries):
-                candidate = rng.choice(donors[relation])
-                if not named & {t for _, t, _ in candidate}:
-                    choice = candidate
-                    break
-        out += choice
+        named = {t for _, t, _ in out}
+        draws = [] if relation in _KEPT else [rng.choice(donors[relation]) for _ in range(tries)]
+        fresh = [c for c in [*draws, own] if not named & {t for _, t, _ in c}]
+        out += fresh[0] if fresh else []
     return out
 
 

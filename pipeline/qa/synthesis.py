@@ -120,7 +120,8 @@ def exhaustive_graph_questions(graph: KnowledgeGraph, allowed_templates: set[str
                                seed: int, tag: str, cap: int | None = None) -> list[QARecord]:
     """One question for every fact of ``graph`` (a seeded sample of ``cap`` if given).
 
-    Used for test sets: every fact is asked once, in a random template and style.
+    Used for test sets: every fact is asked once, in a random template and style (a fact
+    that none of ``allowed_templates`` can phrase, for want of a field, is left out).
     """
     rng = random.Random(f"{seed}/{tag}/{graph.graph_id}")
     facts = graph_facts(graph)

@@ -108,7 +108,7 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "Which note belongs to {x}?",
         "How should {x} be done according to the sheet?",
         "Is there a note for {x}?",
-        "Does {x} come with a written instruction?",
+        "What written instruction comes with {x}?",
     ),
     "next_step": (
         "What is the next step after {x}?",

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from pipeline.graphs.random_graphs import LEVELS
+
 SCORES = ("accuracy", "nlcs", "wjaccard")
 METHOD_LABELS = {
     "ours": "AssemMate (ours)", "ours_budget": "AssemMate (ours), baselines' budget",
@@ -170,11 +172,15 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
         lines.append(f"| {ABLATION_LABELS.get(name, name)} | {_num(t.get('context_tokens'))} | "
                      f"{_pct(t.get('accuracy'))} [{_paper(p, 'accuracy')}] | {_pct(t.get('nlcs'))} "
                      f"[{_paper(p, 'nlcs')}] | {_pct(t.get('wjaccard'))} [{_paper(p, 'wjaccard')}] |")
-    # the levels the random graphs were made at (pipeline/graphs/random_graphs.py), in their order
-    level_names = list(dict.fromkeys(lvl for levels in report["random_by_level"].values() if levels for lvl in levels))
+    # the levels scored, in the order random_graphs makes them
+    scored = {lvl for levels in report["random_by_level"].values() if levels for lvl in levels}
+    level_names = [lvl for lvl in LEVELS if lvl in scored]
     header = " | ".join(f"{lvl} {score}" for lvl in level_names for score in ("Acc", "nLCS", "wJaccard"))
-    lines += ["", "## Random graphs, by level", "",
-              f"| method | {header} |", "|---" * (1 + 3 * len(level_names)) + "|"]
+    lines += ["", "## Random graphs, by level", ""]
+    if level_names:
+        lines += [f"| method | {header} |", "|---" * (1 + 3 * len(level_names)) + "|"]
+    else:
+        lines.append("No random-graph questions were scored.")
     for key, levels in report["random_by_level"].items():
         if not levels:
             continue

@@ -74,10 +74,11 @@ def test_a_recombined_operation_keeps_its_shape_and_note_and_names_no_tail_twice
     for op in g.all_operations():
         shape = operation_attributes(g, op)
         new = recombine(shape, donors, rng)
-        assert list(dict.fromkeys(r for r, _, _ in new)) == list(dict.fromkeys(r for r, _, _ in shape))
+        relations = list(dict.fromkeys(r for r, _, _ in new))
+        assert set(relations) <= {r for r, _, _ in shape} and relations[:2] == ["hasaction", "acts_on"]
         assert [a for a in new if a[0] == "hasdetail"] == [a for a in shape if a[0] == "hasdetail"]
         tails = [t for _, t, _ in new]
-        assert len(tails) == len(set(tails)) or tails == [t for _, t, _ in shape]
+        assert len(tails) == len(set(tails))
 
 
 def test_products_too_short_for_a_run_are_skipped(corpus_graphs, tiny_graph):
