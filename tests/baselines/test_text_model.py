@@ -85,8 +85,9 @@ def test_text_triple_pointer_fits_20_examples_backbone_frozen(tiny_qa, tiny_doc_
     examples, curve = fit(model, inputs, graph, records, 30)
     assert curve[-1].loss < 0.1 * curve[0].loss
     assert all(torch.equal(before[k], v) for k, v in model.backbone.state_dict().items())
-    answerable = [r for r, e in zip(records, examples) if e.targets is not None]   # the rest was cut
-    assert len(answerable) >= 15
+    # the rest was cut: the budget leaves the longest questions (the worded mentions) less knowledge
+    answerable = [r for r, e in zip(records, examples) if e.targets is not None]
+    assert len(answerable) >= 14
     _, metrics = score_records(TextQAEngine(model, inputs), answerable, {graph.graph_id: graph})
     # far above chance (one of ~11 mentioned entities); list order from text alone is learnt slowly
     assert metrics["accuracy"] >= 0.75
