@@ -65,25 +65,30 @@ def main() -> int:
     fit = ablation_flow("smollm2_generate", paths.comparison_train, paths.qa_files(), sizes, paths.graph_dirs,
                         paths.semantic, paths.graph_encoder, ours, params.scoring, params.seed)
     ours_seconds = time.perf_counter() - start
+    report = {
+        "backbone": SMOLLM2["model_path"], "sample": sizes, "train_pairs": fit.fit.examples, "epochs": c.epochs,
+        "ours_generate": {"trainable_parameters": fit.fit.trainable_parameters,
+                          "train_seconds": round(fit.fit.seconds, 1), "seconds": round(ours_seconds, 1),
+                          **{k: shown(m) for k, m in fit.metrics.items()}},
+    }
+    emit(report, args.out)      # the zero-shot row decodes to the answer limit: it can take an hour
     frozen = with_overrides(params.align, {"backbone": SMOLLM2, "decoder": "generate"}, prefix="smollm2")
     comparison = c.model_copy(update={"test_questions": sizes["test"], "random_questions": sizes["random"]})
     start = time.perf_counter()
     zero_shot = baseline_flow("text_triple", paths.comparison_train, paths.qa_files(), paths.graph_dirs,
                               params.ingest.documents_dir, frozen, comparison, params.scoring, params.seed)
     zero_shot_seconds = time.perf_counter() - start
-    report = {
-        "backbone": SMOLLM2["model_path"], "sample": sizes, "train_pairs": fit.fit.examples, "epochs": c.epochs,
-        "ours_generate": {"trainable_parameters": fit.fit.trainable_parameters,
-                          "train_seconds": round(fit.fit.seconds, 1), "seconds": round(ours_seconds, 1),
-                          **{k: shown(m) for k, m in fit.metrics.items()}},
-        "text_triple_zero_shot": {"trainable_parameters": zero_shot.trainable_parameters,
-                                  "seconds": round(zero_shot_seconds, 1),
-                                  **{k: shown(m) for k, m in zero_shot.metrics.items()}},
-    }
-    print(json.dumps(report, indent=1))
-    if args.out:
-        atomic_write_json(args.out, report)
+    report["text_triple_zero_shot"] = {"trainable_parameters": zero_shot.trainable_parameters,
+                                       "seconds": round(zero_shot_seconds, 1),
+                                       **{k: shown(m) for k, m in zero_shot.metrics.items()}}
+    emit(report, args.out)
     return 0
+
+
+def emit(report: dict, out: Path | None) -> None:
+    print(json.dumps(report, indent=1), flush=True)
+    if out:
+        atomic_write_json(out, report)
 
 
 if __name__ == "__main__":
