@@ -471,6 +471,65 @@ stages:
         - ${paths.ablations}/${key}.json:
             cache: false
 
+  efficiency:
+    foreach: ${comparison.efficiency.budgets}   # one stage a budget: efficiency@150, ...
+    do:
+      cmd: python stages/efficiency.py ${item}
+      deps:
+        - stages/efficiency.py
+        - pipeline/__init__.py
+        - pipeline/alignment
+        - pipeline/baselines
+        - pipeline/distributed
+        - pipeline/encoders/__init__.py
+        - pipeline/encoders/checkpoint.py
+        - pipeline/encoders/choices.py
+        - pipeline/encoders/compgcn.py
+        - pipeline/encoders/link_prediction.py
+        - pipeline/encoders/store.py
+        - pipeline/encoders/text.py
+        - pipeline/encoders/tokens.py
+        - pipeline/encoders/vocabulary.py
+        - pipeline/errors.py
+        - pipeline/graphs/__init__.py
+        - pipeline/graphs/graph.py
+        - pipeline/graphs/schema.py
+        - pipeline/graphs/store.py
+        - pipeline/grasping/__init__.py
+        - pipeline/grasping/choices.py
+        - pipeline/io.py
+        - pipeline/metrics.py
+        - pipeline/orchestration.py
+        - pipeline/params
+        - pipeline/progress.py
+        - pipeline/qa/__init__.py
+        - pipeline/qa/facts.py
+        - pipeline/qa/mentions.py
+        - pipeline/qa/sampling.py
+        - pipeline/reproducibility.py
+        - ${paths.qa}/train.json
+        - ${paths.qa}/test.json
+        - ${paths.graphs}
+        - ${paths.subgraphs}
+        - ${paths.random_graphs}
+        - ${paths.semantic}
+        - ${paths.graph_encoder}
+        - ${ingest.documents_dir}
+      params:
+        - seed
+        - align
+        - comparison.epochs
+        - comparison.test_questions
+        - comparison.retrieval_tokens
+        - comparison.lora
+        - comparison.ablations.full
+        - comparison.efficiency.baseline
+        - scoring
+        - ingest.documents_dir
+      metrics:
+        - ${paths.efficiency}/${item}.json:
+            cache: false
+
   keyword_rule:       # the simplest rule that could answer (no training), on evaluate's sets
     cmd: python stages/keyword_rule.py
     deps:
@@ -579,6 +638,7 @@ stages:
       - ${paths.handwritten}
       - ${paths.baselines}                # every baseline@*, ablate@* and keyword_rule output
       - ${paths.ablations}
+      - ${paths.efficiency}
     params:
       - seed
       - align.backbone
@@ -589,6 +649,8 @@ stages:
       - comparison.random_questions
       - comparison.baselines
       - comparison.ablations
+      - comparison.train_pairs
+      - comparison.efficiency
     outs:
       - ${paths.comparison_markdown}:
           cache: false
@@ -599,6 +661,8 @@ stages:
       - ${paths.comparison_plots}/scores.png:
           cache: false
       - ${paths.comparison_plots}/latency.png:
+          cache: false
+      - ${paths.comparison_plots}/efficiency.png:
           cache: false
 
   # The vision half: procedural object models, SAPIEN stacked scenes, YOLO11-seg detector.

@@ -35,13 +35,14 @@ paths:                       # every file and directory a stage reads or writes:
                                                # answers (git-tracked; pipeline/qa/handwritten.py; never trained on)
   predictions: reports/predictions             # {test,random,handwritten}.json
   qa_metrics: reports/qa_metrics.json
-  # the comparison: comparison_train, baseline@*, ablate@*, compare
+  # the comparison: comparison_train, baseline@*, ablate@*, efficiency@*, compare
   comparison_train: data/comparison/train.json # the training pairs of every baseline and ablation
   baselines: reports/comparison/baselines      # METHOD.json and METHOD/ (its predictions)
   ablations: reports/comparison/ablations      # NAME.json and NAME/ (its predictions)
+  efficiency: reports/comparison/efficiency    # PAIRS.json: ours and the baseline at one budget (efficiency@PAIRS)
   comparison_markdown: reports/comparison.md
   comparison_report: reports/comparison.json
-  comparison_plots: reports/comparison/plots   # scores.png, latency.png
+  comparison_plots: reports/comparison/plots   # scores.png, latency.png, efficiency.png
   # objects, scenes, detector
   objects: data/objects                        # meshes and catalogue.json
   objects_report: reports/objects.json
@@ -173,6 +174,14 @@ comparison:                  # the paper's Table 2 on our data (stages baseline@
     no_relation: {ablation: no_relation}
     no_entity: {ablation: no_entity}
     softmax: {projector_activation: softmax}
+    paper_mode: {mode: paper}   # the paper's model: graph_encoder's question-agnostic embeddings, no GCN trained here
+  efficiency:                # the sample-efficiency curve (stages efficiency@PAIRS, plot reports/comparison/plots/
+                             # efficiency.png): ours (the `full` overrides) and one text baseline, each budget
+                             # x comparison.epochs, scored on the held-out sample; nested pairs (a smaller budget's
+                             # are a subset of a larger one's)
+    baseline: document       # the text baseline beside ours (the best at train_pairs: Document, 17.9 nLCS)
+    budgets: [150, 1200]     # training pairs a point besides train_pairs (whose point is ablate@full and
+                             # baseline@BASELINE); at least one
 
 scoring:                     # how evaluate, baseline@* and ablate@* answer their question sets
   batch_size: 32             # questions answered together (same answers as one at a time, up to float rounding)

@@ -1,5 +1,5 @@
-"""DVC stage `compare`: the paper's comparison from the align/evaluate, baseline@*, ablate@*
-and keyword_rule outputs -> reports/comparison.md, reports/comparison.json and the PNG plots
+"""DVC stage `compare`: the paper's comparison from the align/evaluate, baseline@*, ablate@*,
+efficiency@* and keyword_rule outputs -> reports/comparison.md, reports/comparison.json and the PNG plots
 in reports/comparison/plots/."""
 
 import json
@@ -12,11 +12,11 @@ from pipeline.io import atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
 from pipeline.qa.sampling import comparison_sample
-from pipeline.reporting.comparison import build_comparison, render_markdown
-from pipeline.reporting.plots import latency_vs_context, score_bars
+from pipeline.reporting.comparison import build_comparison, efficiency_curve, render_markdown
+from pipeline.reporting.plots import latency_vs_context, sample_efficiency, score_bars
 from pipeline.reporting.provenance import file_md5, git_revision, hardware
 
-PLOTS = ("scores", "latency")     # PNG files in paths.comparison_plots
+PLOTS = ("scores", "latency", "efficiency")     # PNG files in paths.comparison_plots
 RULE = "keyword_rule"             # stage keyword_rule's outputs in paths.baselines
 
 
@@ -54,15 +54,21 @@ def main() -> None:
     align_report = read_json(paths.align_report)
     baselines = {m: read_json(f"{paths.baselines}/{m}.json") for m in c.baselines}
     ablations = {n: read_json(f"{paths.ablations}/{n}.json") for n in c.ablations}
+    e = c.efficiency     # the curve's point at train_pairs is ablate@full beside baseline@BASELINE
+    points = [read_json(f"{paths.efficiency}/{pairs}.json") for pairs in e.budgets]
+    points = [{"pairs": p["pairs"], "ours": p["ours"]["test"], e.baseline: p[e.baseline]["test"]} for p in points]
+    points.append({"pairs": c.train_pairs, "ours": ablations["full"]["test"],
+                   e.baseline: baselines[e.baseline]["test"]})
     provenance = {"backbone": params.align.backbone.model_path, "decoder": params.align.decoder,
                   "hardware": hardware(params.align.device), "git_revision": git_revision(),
                   # the lock as the stages before this one left it (compare's own entry follows)
                   "dvc_lock_md5": file_md5("dvc.lock"), "sample": "; ".join(sample), "seed": params.seed}
     report = build_comparison(ours, {"pairs": align_report["train_pairs"], "epochs": params.align.epochs},
-                              baselines, ablations, provenance, rule, whole)
+                              baselines, ablations, provenance, rule, whole, efficiency_curve(e.baseline, points))
     plots = {name: f"{paths.comparison_plots}/{name}.png" for name in PLOTS}
     score_bars(report["methods"], plots["scores"])
     latency_vs_context(report["methods"], plots["latency"])
+    sample_efficiency(report["efficiency"], plots["efficiency"])
     here = os.path.dirname(paths.comparison_markdown)     # the Markdown links its plots relative to itself
     links = {name: Path(os.path.relpath(plot, here)).as_posix() for name, plot in plots.items()}
     atomic_write_text(paths.comparison_markdown, render_markdown(report, links))

@@ -74,6 +74,15 @@ class LoraParams(Section):
     target_modules: list[str]          # BERT: [query, value]; LLaMA: [q_proj, v_proj]
 
 
+class EfficiencyParams(Section):
+    """The sample-efficiency curve: ours (the ``full`` ablation's overrides) and one text
+    baseline trained at more budgets than ``train_pairs`` (stages ``efficiency@PAIRS``)."""
+
+    baseline: Literal[METHODS]         # the text baseline beside ours (one of comparison.baselines)
+    budgets: Annotated[list[Annotated[int, Field(ge=1)]], Field(min_length=1)]   # training pairs a point, besides
+                                       # train_pairs (whose point is the full ablation and baseline@BASELINE)
+
+
 class ComparisonParams(Section):
     train_pairs: Annotated[int, Field(ge=1)]           # pairs of data/qa/train.json (seeded, stratified by product)
     epochs: Annotated[int, Field(ge=1)]
@@ -83,12 +92,28 @@ class ComparisonParams(Section):
     retrieval_tokens: Annotated[int, Field(ge=16)]     # text baselines: most tokens of knowledge in the prompt
     lora: LoraParams
     ablations: dict[str, dict[str, Any]]   # name -> align overrides (top-level align keys; the rest as align)
+    efficiency: EfficiencyParams
 
     @model_validator(mode="after")
     def _baselines_once(self) -> ComparisonParams:
         repeated = sorted({m for m in self.baselines if self.baselines.count(m) > 1})
         if repeated:
             raise FieldError("baselines", f"names a method more than once: {', '.join(repeated)}")
+        return self
+
+    @model_validator(mode="after")
+    def _efficiency_curve(self) -> ComparisonParams:
+        e = self.efficiency
+        if e.baseline not in self.baselines:
+            raise FieldError("efficiency.baseline", f"must be one of comparison.baselines "
+                                                    f"({', '.join(self.baselines)}), got {e.baseline!r}")
+        if "full" not in self.ablations:
+            raise FieldError("efficiency", "needs the ablation `full` (the curve's point at train_pairs)")
+        points = [*e.budgets, self.train_pairs]
+        repeated = sorted({b for b in points if points.count(b) > 1})
+        if repeated:
+            raise FieldError("efficiency.budgets", f"repeats a budget (train_pairs included): "
+                                                   f"{', '.join(map(str, repeated))}")
         return self
 
 

@@ -61,9 +61,10 @@ class PathsParams(Section):
     comparison_train: RepoPath       # the comparison's training pairs
     baselines: RepoPath              # METHOD.json and METHOD/ (predictions) a baseline
     ablations: RepoPath              # NAME.json and NAME/ (predictions) an ablation
+    efficiency: RepoPath             # PAIRS.json a sample-efficiency budget (ours and the baseline)
     comparison_markdown: RepoPath
     comparison_report: RepoPath
-    comparison_plots: RepoPath       # scores.png, latency.png
+    comparison_plots: RepoPath       # scores.png, latency.png, efficiency.png
     # vision
     objects: RepoPath                # meshes and catalogue.json
     objects_report: RepoPath

@@ -35,11 +35,14 @@ def training_sample(records: list[dict], n: int | None, seed: int) -> list[int]:
 
     Each product keeps its share of ``n`` (largest remainders round), so a small budget
     still covers every product and family; training files are grouped by product, so their
-    first ``n`` records would not. All records when ``n`` is None or too large.
+    first ``n`` records would not. Each product's records are taken from the front of one
+    seeded shuffle of them, so budgets are nested: a smaller budget's pairs are a subset of
+    a larger one's whenever no product's quota shrinks (always for budgets >= 2x apart), and
+    a sample-efficiency curve adds pairs instead of redrawing them. All records when ``n``
+    is None or too large.
     """
     if n is None or n >= len(records):
         return list(range(len(records)))
-    rng = random.Random(f"{seed}/comparison/train")
     groups: dict[str, list[int]] = {}
     for i, r in enumerate(records):
         groups.setdefault(str(r.get("product")), []).append(i)
@@ -47,4 +50,9 @@ def training_sample(records: list[dict], n: int | None, seed: int) -> list[int]:
     quota = {p: int(x) for p, x in exact.items()}
     for p in sorted(exact, key=lambda p: (quota[p] - exact[p], p))[:n - sum(quota.values())]:
         quota[p] += 1
-    return sorted(i for p in sorted(groups) for i in rng.sample(groups[p], quota[p]))
+    chosen: list[int] = []
+    for p in sorted(groups):
+        order = list(groups[p])
+        random.Random(f"{seed}/comparison/train/{p}").shuffle(order)
+        chosen += order[:quota[p]]
+    return sorted(chosen)

@@ -13,6 +13,10 @@ Rows of the main table (held-out products, the comparison sample of questions):
     keyword_rule         no training: keywords pick the fact category, the graph answers
                          (pipeline/baselines/keyword_rule.py); also scored on every question
                          of each set beside ours (``against_rule``)
+
+The sample-efficiency curve (``efficiency``): ours (ablation ``full``'s overrides) and one
+text baseline at each budget of comparison.efficiency.budgets plus comparison.train_pairs,
+held-out products, one seed a point.
 """
 
 from __future__ import annotations
@@ -29,7 +33,8 @@ METHOD_LABELS = {
 }
 SET_LABELS = {"test": "held-out products", "random": "random graphs", "handwritten": "hand-written"}
 ABLATION_LABELS = {"full": "full model", "no_gcn": "w/o GCN", "no_relation": "w/o relation",
-                   "no_entity": "w/o entity", "softmax": "softmax projector output"}
+                   "no_entity": "w/o entity", "softmax": "softmax projector output",
+                   "paper_mode": "paper mode (graph_encoder embeddings, no GCN trained with the QA)"}
 TEXT_BASELINES = ("text_triple", "text_triple_lora", "document", "document_lora")
 
 # DESIGN.md, "Paper numbers": context tokens, seconds a question, Acc, nLCS, wJaccard (%)
@@ -46,11 +51,13 @@ PAPER: dict[str, dict[str, float | None]] = {
 }
 PAPER_ABLATIONS: dict[str, dict[str, float | None]] = {
     "full": PAPER["ours"],
+    "paper_mode": PAPER["ours"],
     "no_gcn": {"accuracy": 78.9, "nlcs": 56.0, "wjaccard": 53.6},
     "no_relation": {"accuracy": 18.4, "nlcs": 1.8, "wjaccard": 1.3},
     "no_entity": {"accuracy": 21.1, "nlcs": None, "wjaccard": None},
 }
 PAPER_RANDOM = {"accuracy": 75.9, "nlcs": 56.9, "wjaccard": 55.6}     # both levels together
+SMALL_MARGIN = 10.0     # points: a margin below this is marked as within what one seed can tell apart
 ROW_FIELDS = ("questions", "single_hop", "multi_hop", *SCORES, "multi_hop_exact", "context_tokens",
               "seconds_per_question", "truncation_rate", "answer_in_context_rate")
 
@@ -68,15 +75,30 @@ def random_levels(metrics: dict | None) -> dict[str, dict] | None:
     return {level: {k: m.get(k) for k in (*SCORES, "questions")} for level, m in metrics.get("by_level", {}).items()}
 
 
+def efficiency_curve(baseline: str, points: list[dict]) -> dict[str, Any]:
+    """The sample-efficiency curve: ``points`` ``[{"pairs", "ours": metrics, baseline: metrics}]``
+    (held-out products) -> ``{"baseline", "points": [{"pairs", "ours": row, "baseline": row,
+    "nlcs_margin", "accuracy_margin"}]}`` by budget, margins ours minus the baseline in points."""
+    rows = []
+    for p in sorted(points, key=lambda p: p["pairs"]):
+        a, b = row(p["ours"]), row(p[baseline])
+        margins = {f"{k}_margin": (round(100 * (a[k] - b[k]), 1) if a and b and a.get(k) is not None
+                                   and b.get(k) is not None else None) for k in ("accuracy", "nlcs")}
+        rows.append({"pairs": p["pairs"], "ours": a, "baseline": b, **margins})
+    return {"baseline": baseline, "points": rows}
+
+
 def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict], ablations: dict[str, dict],
-                     provenance: dict, rule: dict | None = None, whole_sets: dict | None = None) -> dict[str, Any]:
+                     provenance: dict, rule: dict | None = None, whole_sets: dict | None = None,
+                     efficiency: dict | None = None) -> dict[str, Any]:
     """The report's JSON.
 
     ``ours``: set name -> metrics of the align model on the comparison sample;
     ``ours_training``: its train pairs and epochs; ``baselines``/``ablations``: the
     ``baseline@*`` / ``ablate@*`` stages' JSON by method / variant name; ``rule``: set
     name -> the keyword rule's metrics on the comparison sample; ``whole_sets``: set name
-    -> ``{"ours": metrics, "keyword_rule": metrics}`` on every question of the set.
+    -> ``{"ours": metrics, "keyword_rule": metrics}`` on every question of the set;
+    ``efficiency``: :func:`efficiency_curve`'s output.
     """
     methods: dict[str, dict] = {"ours": {"training": ours_training, "test": row(ours.get("test")),
                                          "random": row(ours.get("random"))}}
@@ -113,6 +135,7 @@ def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict]
                     for name, m in (whole_sets or {}).items()}
     return {"provenance": provenance, "methods": methods, "ablations": ablation_rows, "random_by_level": random,
             "best_text_baseline": best, "nlcs_margin_points": margins, "against_rule": against_rule,
+            "efficiency": efficiency,
             "paper": {"methods": PAPER, "ablations": PAPER_ABLATIONS, "random": PAPER_RANDOM}}
 
 
@@ -164,8 +187,9 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
               "context: share whose every answer entity is in the prompt (the text baselines' pointer "
               "can only choose mentioned entities; our model's tokens are chosen by the graph-token budget).",
               "", f"![Acc / nLCS / wJaccard per method]({plots['scores']})", "",
-              f"![Latency vs in-context length]({plots['latency']})", "",
-              "## Ablations (held-out products, baselines' budget)", "",
+              f"![Latency vs in-context length]({plots['latency']})"]
+    lines += _efficiency(report.get("efficiency"), plots.get("efficiency"))
+    lines += ["", "## Ablations (held-out products, baselines' budget)", "",
               "| variant | in-context length | Acc | nLCS | wJaccard |", "|---|---|---|---|---|"]
     for name, a in report["ablations"].items():
         t, p = a["test"] or {}, report["paper"]["ablations"].get(name)
@@ -191,6 +215,44 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
               f"wJaccard {paper['wjaccard']}. The document baselines are not scored on random graphs: no "
               "process sheet exists for a recombined graph.", ""]
     return "\n".join(lines)
+
+
+def _efficiency(curve: dict | None, plot: str | None) -> list[str]:
+    """The sample-efficiency table, who wins at each budget, and its plot."""
+    if not curve or not curve["points"]:
+        return []
+    name = METHOD_LABELS[curve["baseline"]]
+    lines = ["", "## Sample efficiency (held-out products, equal budgets)", "",
+             f"Ours (the `full` variant) and {name}, each trained on the same pairs (nested: a smaller budget's "
+             "pairs are a subset of a larger one's) for the comparison's epochs, one seed a point.", "",
+             f"| training pairs | Acc ours / {name} | nLCS ours / {name} | Acc margin | nLCS margin |",
+             "|---|---|---|---|---|"]
+    verdicts = []
+    for p in curve["points"]:
+        a, b = p["ours"] or {}, p["baseline"] or {}
+        lines.append(f"| {p['pairs']} | {_pct(a.get('accuracy'))} / {_pct(b.get('accuracy'))} | "
+                     f"{_pct(a.get('nlcs'))} / {_pct(b.get('nlcs'))} | {_margin(p['accuracy_margin'])} | "
+                     f"{_margin(p['nlcs_margin'])} |")
+        wins = [f"{label} {_winner(p[f'{k}_margin'], name)} ({_margin(p[f'{k}_margin'])})"
+                for k, label in (("accuracy", "Acc"), ("nlcs", "nLCS")) if p[f"{k}_margin"] is not None]
+        if wins:
+            verdicts.append(f"{p['pairs']} pairs: " + ", ".join(wins))
+    if verdicts:
+        lines += ["", "Who wins at equal budget: " + "; ".join(verdicts) + f". Margins under {SMALL_MARGIN:g} "
+                  "points are marked small: one seed a point does not tell them apart."]
+    if plot:
+        lines += ["", f"![Acc and nLCS against training pairs]({plot})"]
+    return lines
+
+
+def _margin(points: float | None) -> str:
+    if points is None:
+        return "–"
+    return f"{points:+.1f}" + (" (small)" if abs(points) < SMALL_MARGIN else "")
+
+
+def _winner(points: float, other: str) -> str:
+    return "ours" if points > 0 else other if points < 0 else "a tie"
 
 
 def _against_rule(sets: dict[str, dict]) -> list[str]:

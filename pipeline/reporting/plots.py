@@ -53,3 +53,22 @@ def latency_vs_context(methods: dict[str, dict], path: str | Path) -> None:
     ax.set_ylim(bottom=0)
     ax.set_title("Latency vs. context length")
     _save(fig, path)
+
+
+def sample_efficiency(curve: dict, path: str | Path) -> None:
+    """Acc and nLCS (%) against training pairs (log scale): ours and the curve's baseline."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharex=True)
+    pairs = [p["pairs"] for p in curve["points"]]
+    for ax, (score, label) in zip(axes, (("accuracy", "single-hop Acc"), ("nlcs", "multi-hop nLCS"))):
+        for key, name in (("ours", METHOD_LABELS["ours"]), ("baseline", METHOD_LABELS[curve["baseline"]])):
+            values = [100 * ((p[key] or {}).get(score) or 0.0) for p in curve["points"]]
+            ax.plot(pairs, values, marker="o", label=name)
+        ax.set_xscale("log")
+        ax.set_xticks(pairs, [str(n) for n in pairs])
+        ax.minorticks_off()
+        ax.set_xlabel("training pairs (x comparison epochs)")
+        ax.set_ylabel("%")
+        ax.set_ylim(0, 105)
+        ax.set_title(f"Held-out products: {label}", fontsize=9)
+    axes[0].legend(fontsize=8)
+    _save(fig, path)

@@ -48,6 +48,15 @@ def test_the_choices_are_the_alignment_packages_own():
     (lambda d: d["comparison"].update(baselines=["document", "document"]),
      "comparison.baselines: names a method more than once: document"),
     (lambda d: d["comparison"].update(ablations={"x": "no_gcn"}), "comparison.ablations.x: must be a mapping"),
+    (lambda d: d["comparison"]["efficiency"].update(baseline="text_triple_lora"),
+     "comparison.efficiency.baseline: must be one of comparison.baselines (text_triple, document), "
+     "got 'text_triple_lora'"),
+    (lambda d: d["comparison"]["efficiency"].update(budgets=[150, 600]),
+     "comparison.efficiency.budgets: repeats a budget (train_pairs included): 600"),
+    (lambda d: d["comparison"]["efficiency"].update(budgets=[]),
+     "comparison.efficiency.budgets: must have at least 1 item, got []"),
+    (lambda d: d["comparison"]["ablations"].pop("full"),
+     "comparison.efficiency: needs the ablation `full` (the curve's point at train_pairs)"),
 ])
 def test_align_and_comparison_are_checked(mutate, message):
     assert error_of(mutate).startswith(f"params.yaml: {message}")

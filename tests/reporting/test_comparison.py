@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from pipeline.qa.sampling import comparison_sample
-from pipeline.reporting.comparison import build_comparison, render_markdown
-from pipeline.reporting.plots import latency_vs_context, score_bars
+from pipeline.reporting.comparison import build_comparison, efficiency_curve, render_markdown
+from pipeline.reporting.plots import latency_vs_context, sample_efficiency, score_bars
 
 
 def metrics(acc, nlcs, ctx, seconds, levels=False, **extra):
@@ -51,6 +51,31 @@ def test_report_has_every_method_and_the_margin_over_the_best_text_baseline():
     assert "![Acc / nLCS / wJaccard per method](plots/s.png)" in md
 
 
+def curve():
+    return efficiency_curve("document", [
+        {"pairs": 600, "ours": metrics(0.5, 0.9, 125, 0.05), "document": metrics(0.1, 0.2, 280, 0.1)},
+        {"pairs": 150, "ours": metrics(0.2, 0.25, 125, 0.05), "document": metrics(0.15, 0.3, 280, 0.1)},
+    ])
+
+
+def test_efficiency_curve_is_sorted_by_budget_with_margins_and_a_verdict_per_budget(tmp_path):
+    c = curve()
+    assert [p["pairs"] for p in c["points"]] == [150, 600]
+    assert [(p["accuracy_margin"], p["nlcs_margin"]) for p in c["points"]] == [(5.0, -5.0), (40.0, 70.0)]
+    md = render_markdown({**report(), "efficiency": c}, {"scores": "s.png", "latency": "l.png", "efficiency": "e.png"})
+    assert "| 150 | 20.0 / 15.0 | 25.0 / 30.0 | +5.0 (small) | -5.0 (small) |" in md
+    assert "| 600 | 50.0 / 10.0 | 90.0 / 20.0 | +40.0 | +70.0 |" in md
+    assert ("150 pairs: Acc ours (+5.0 (small)), nLCS Document (-5.0 (small)); "
+            "600 pairs: Acc ours (+40.0), nLCS ours (+70.0)") in md
+    assert "![Acc and nLCS against training pairs](e.png)" in md
+    sample_efficiency(c, tmp_path / "e.png")
+    assert (tmp_path / "e.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_no_efficiency_section_without_a_curve():
+    assert "Sample efficiency" not in render_markdown(report(), {"scores": "s.png", "latency": "l.png"})
+
+
 def test_plots_are_png_files(tmp_path):
     r = report()
     score_bars(r["methods"], tmp_path / "s.png")
@@ -88,6 +113,14 @@ def test_training_sample_covers_every_product_in_proportion():
     assert chosen == sorted(chosen) == training_sample(records, 100, 0) != training_sample(records, 100, 1)
     assert training_sample(records, None, 0) == list(range(1000))
     assert len(training_sample(records, 7, 0)) == 7
+
+
+def test_training_samples_are_nested_across_budgets():
+    from pipeline.qa.sampling import training_sample
+
+    records = [{"product": p} for p, n in (("A", 600), ("B", 300), ("C", 90), ("D", 10)) for _ in range(n)]
+    small, mid, large = (set(training_sample(records, n, 3)) for n in (50, 200, 600))
+    assert small < mid < large and (len(small), len(mid), len(large)) == (50, 200, 600)
 
 
 def test_baselines_outside_the_profile_are_named_as_not_run():
