@@ -20,6 +20,7 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "{x} action?",
         "tell me the action for {x}",
         "what's the move in {x} - which action?",
+        "{x}: what do I do with {object}?",
     ),
     "acts_on": (
         "what am I working on in {x}?",
@@ -34,6 +35,8 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "{x} - what's getting {acted}?",
         "which piece gets {acted} in {x}?",
         "in {x}, what am I supposed to have {acted}?",
+        "what do I {action} with {tool} in {x}?",
+        "{x} - {tool} goes on which part?",
     ),
     "acts_to": (
         "{x} - where does it go?",
@@ -45,6 +48,11 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "what does the piece land on in {x}?",
         "where does the stuff handled in {x} end up?",
         "destination of {x}, what does it go into?",
+        "{x}: {object} - where to?",
+        "in {x}, where do I {action} {object}?",
+        "what do I {action} {object} onto in {x}?",
+        "where does {object} end up in {x}?",
+        "{x} - {object} gets {acted} into what?",
     ),
     "tool": (
         "tool for {x}?",
@@ -58,6 +66,8 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "what tool am I working with in {x}?",
         "{x}: what do I {action} it with?",
         "what tool to {action} with in {x}?",
+        "what do I {action} {object} with in {x}?",
+        "{x}: tool for {object}?",
     ),
     "part_used": (
         "consumables for {x}?",
@@ -80,6 +90,7 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "which station am I at for {x}?",
         "location for {x}, which workspace?",
         "what bench or station is {x} done at?",
+        "{x} - which station do I {action} {object} at?",
     ),
     "type": (
         "{x} - what type?",
@@ -104,6 +115,11 @@ SHOP_FLOOR: dict[str, tuple[str, ...]] = {
         "instruction text for {x}?",
         "anything special to know for {x}? what's the instruction say",
         "is there a note on {x}?",
+        "what's the point of {x}?",
+        "{x} in a nutshell?",
+        "{x} - what's the {topic}?",
+        "{topic} for {x}?",
+        "what {topic} does the sheet say for {x}?",
     ),
     "next_step": (
         "after {x}, what step?",

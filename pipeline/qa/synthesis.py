@@ -19,7 +19,9 @@ Record fields (``data/qa/*.json``; ``input``/``output`` are the published AssemM
 
 from __future__ import annotations
 
+import itertools
 import random
+import re
 import string
 from collections import Counter
 from typing import Any
@@ -36,23 +38,101 @@ QARecord = dict[str, Any]
 PARTICIPLE = {**PAST_PARTICIPLE, "loosen": "loosened", "cool": "cooled", "lubricate": "lubricated",
               "clean": "cleaned", "inspect": "inspected", "adjust": "adjusted", "remove": "removed",
               "test": "tested", "mark": "marked", "pack": "packed"}
+# the everyday verbs people use for an action ("what am I checking in op 1.1?" for inspect),
+# as (base, past participle); the action's own verb is always one of the choices
+SYNONYMS: dict[str, tuple[tuple[str, str], ...]] = {
+    "place": (("put", "put"), ("set", "set"), ("lay", "laid"), ("position", "positioned")),
+    "insert": (("slide", "slid"), ("put", "put"), ("fit", "fitted")),
+    "push": (("slide", "slid"), ("press", "pressed")),
+    "press": (("push", "pushed"), ("drive", "driven")),
+    "fit": (("install", "installed"), ("put", "put"), ("mount", "mounted")),
+    "screw": (("thread", "threaded"), ("run", "run"), ("turn", "turned")),
+    "mount": (("install", "installed"), ("attach", "attached"), ("fit", "fitted")),
+    "apply": (("spread", "spread"), ("smear", "smeared"), ("put", "put")),
+    "align": (("line up", "lined up"), ("orient", "oriented")),
+    "turn": (("rotate", "rotated"), ("twist", "twisted")),
+    "hold": (("grip", "gripped"), ("keep", "kept"), ("support", "supported")),
+    "seal": (("close", "closed"), ("crimp", "crimped")),
+    "heat": (("warm", "warmed"),),
+    "tighten": (("torque", "torqued"), ("do up", "done up")),
+    "loosen": (("undo", "undone"), ("slacken", "slackened"), ("back off", "backed off")),
+    "cool": (("chill", "chilled"), ("let cool", "let cool")),
+    "lubricate": (("grease", "greased"), ("oil", "oiled")),
+    "clean": (("wash", "washed"), ("wipe", "wiped"), ("degrease", "degreased")),
+    "inspect": (("check", "checked"), ("examine", "examined"), ("look over", "looked over")),
+    "adjust": (("set", "set"), ("tune", "tuned")),
+    "remove": (("take off", "taken off"), ("take out", "taken out")),
+    "test": (("check", "checked"), ("try", "tried")),
+    "mark": (("label", "labelled"), ("tag", "tagged")),
+    "pack": (("box", "boxed"), ("wrap", "wrapped")),
+}
+# what a note is about, from its text ("what torque for op 2.3?"): the first pattern that
+# matches the note names its {topic}
+NOTE_TOPICS = ((re.compile(r"N_m\b|torque", re.I), "torque"), (re.compile(r"\bbar\b"), "test pressure"),
+               (re.compile(r"°C|temperature", re.I), "temperature"), (re.compile(r"grease|oil\b", re.I), "grease"),
+               (re.compile(r"\bmm\b"), "measurement"))
 
 
-def template_fields(graph: KnowledgeGraph, fact: Fact) -> dict[str, str]:
-    """What a template may use besides ``{x}``: the fact's slots, and for an operation with
-    one action that action as ``{action}`` ("press") and ``{acted}`` ("pressed"), the way
-    people ask "what gets pressed in op 2.1?" or "which tool do I press with?"."""
-    fields = dict(fact.slots)
-    actions = graph.tails(fact.anchor, "hasaction") if graph.entity_types[fact.anchor] == "operation" else []
-    if len(actions) == 1 and actions[0] in PARTICIPLE:
-        fields.update(action=actions[0], acted=PARTICIPLE[actions[0]])
+def _verbs(action: str) -> tuple[tuple[str, str], ...]:
+    return ((action, PARTICIPLE[action]), *SYNONYMS.get(action, ()))
+
+
+def _named(graph: KnowledgeGraph, entity: str) -> tuple[str, ...]:
+    """A part or tool as people name it beside the anchor ("the valve body"; no product)."""
+    return tuple(mentions.word_forms(entity, graph.entity_types[entity])) or (entity,)
+
+
+def template_fields(graph: KnowledgeGraph, fact: Fact) -> dict[str, tuple[str, ...]]:
+    """What a template may use besides ``{x}``, each field with the renderings it may take
+    (one is drawn a question):
+
+    - the fact's slots (one rendering each);
+    - for an operation with one action, ``{action}`` ("press", "push") and ``{acted}``
+      ("pressed", "pushed"): the action's verb and its everyday synonyms, the way people ask
+      "what gets pushed in op 2.1?" (:data:`SYNONYMS`);
+    - for an operation with one object (``acts_on``), ``{object}`` ("the valve body"), and
+      with one tool, ``{tool}`` ("the torque wrench"), unless that entity is the answer:
+      "where does the valve body go in op 1.2?";
+    - for a note (``detail``), ``{topic}`` when its text says what it is about (torque,
+      test pressure, temperature, grease, measurement: :data:`NOTE_TOPICS`).
+    """
+    fields: dict[str, tuple[str, ...]] = {k: (v,) for k, v in fact.slots}
+    if graph.entity_types[fact.anchor] == "operation":
+        actions = graph.tails(fact.anchor, "hasaction")
+        if len(actions) == 1 and actions[0] in PARTICIPLE:
+            verbs = _verbs(actions[0])
+            fields.update(action=tuple(b for b, _ in verbs), acted=tuple(p for _, p in verbs))
+        for name, relation in (("object", "acts_on"), ("tool", "uses_tool")):
+            tails = graph.tails(fact.anchor, relation)
+            if len(tails) == 1 and tails[0] not in fact.answer:
+                fields[name] = _named(graph, tails[0])
+    if fact.category == "detail" and fact.answer:
+        topic = next((t for pattern, t in NOTE_TOPICS if pattern.search(fact.answer[0])), None)
+        if topic:
+            fields["topic"] = (topic,)
     return fields
 
 
-def fits(template_id: str, fields: dict[str, str]) -> bool:
+def fits(template_id: str, fields: dict[str, tuple[str, ...]]) -> bool:
     """Whether every field of the template (besides ``{x}``) is in ``fields``."""
     names = {name for _, name, _, _ in string.Formatter().parse(template_text(template_id)) if name}
     return names - {"x"} <= fields.keys()
+
+
+def renderings(template_id: str, mention: str, fields: dict[str, tuple[str, ...]]) -> set[str]:
+    """Every question ``template_id`` can render for one anchor ``mention`` and the fact's
+    :func:`template_fields` (``{action}`` and ``{acted}`` in step)."""
+    names = [n for _, n, _, _ in string.Formatter().parse(template_text(template_id)) if n and n != "x"]
+    verbs = range(len(fields["action"])) if "action" in fields else [0]
+    others = [n for n in dict.fromkeys(names) if n not in ("action", "acted")]
+    out = set()
+    for verb in verbs:
+        for combo in itertools.product(*(fields[n] for n in others)):
+            values = dict(zip(others, combo))
+            if "action" in fields:
+                values.update(action=fields["action"][verb], acted=fields["acted"][verb])
+            out.add(template_text(template_id).format(x=mention, **values))
+    return out
 
 
 def render_question(graph: KnowledgeGraph, fact: Fact, template_id: str, style: str,
@@ -61,7 +141,11 @@ def render_question(graph: KnowledgeGraph, fact: Fact, template_id: str, style: 
     fact's :func:`template_fields`) and mention ``style``."""
     mention = mentions.render(fact.anchor, graph.entity_types[fact.anchor], style, rng, graph.product)
     template = template_text(template_id)
-    text = template.format(x=mention, **template_fields(graph, fact))
+    fields = template_fields(graph, fact)
+    verb = rng.randrange(len(fields["action"])) if "action" in fields else 0    # {action} and {acted} agree
+    values = {name: (choices[verb] if name in ("action", "acted") else rng.choice(choices))
+              for name, choices in fields.items()}
+    text = template.format(x=mention, **values)
     if template.startswith("{x}"):      # the mention stays as written ("op 2.1 of CV01S - which tool?")
         return text, mention
     return text[0].upper() + text[1:], mention

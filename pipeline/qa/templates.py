@@ -2,10 +2,11 @@
 
 ``{x}`` is the anchor's mention (an id or words, see :mod:`pipeline.qa.mentions`); other
 fields come from :func:`pipeline.qa.synthesis.template_fields` (a fact's slots; an
-operation's ``{action}`` and ``{acted}``), and a template is only used for facts that have
-its fields. Template ids are ``<category>/<index>`` over a
-category's formal templates (below) followed by its shop-floor ones
-(:data:`pipeline.qa.shop_floor.SHOP_FLOOR`, short informal questions as fitters type them).
+operation's ``{action}`` and ``{acted}`` in everyday verbs, its ``{object}`` and ``{tool}``;
+a note's ``{topic}``), and a template is only used for facts that have its fields.
+Template ids are ``<category>/<index>`` over a category's formal templates (below) followed
+by its shop-floor ones (:data:`pipeline.qa.shop_floor.SHOP_FLOOR`, short informal questions
+as fitters type them).
 A seeded share of each category's templates *in each register* is held out of training
 (:func:`split_templates`), so test phrasing is partly unseen in both registers and the two
 are scored apart (``register`` on every record).
@@ -32,6 +33,7 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "In {x}, what action is applied?",
         "What kind of action is {x}?",
         "Tell me what is done in {x}.",
+        "What is done with {object} in {x}?",
     ),
     "acts_on": (
         "What does {x} act on?",
@@ -45,6 +47,8 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "Which object is {acted} in {x}?",
         "What gets {acted} in {x}?",
         "Name the part or tool that is {acted} during {x}.",
+        "In {x}, what is {acted} with {tool}?",
+        "Which object does {tool} work on in {x}?",
     ),
     "acts_to": (
         "What does {x} act to?",
@@ -55,6 +59,9 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "Name the destination of the object handled in {x}.",
         "In {x}, where does the object end up?",
         "What does the object of {x} go to?",
+        "In {x}, onto or into which part is {object} {acted}?",
+        "Which part receives {object} in {x}?",
+        "To what is {object} brought in {x}?",
     ),
     "tool": (
         "What tool is used in {x}?",
@@ -67,6 +74,8 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "What is the tool of {x}?",
         "Which tool is used to {action} in {x}?",
         "To {action} in {x}, which tool is needed?",
+        "Which tool is used on {object} in {x}?",
+        "With which tool is {object} {acted} in {x}?",
     ),
     "part_used": (
         "Which auxiliary part is used in {x}?",
@@ -87,6 +96,7 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "In which place is {x} carried out?",
         "Where should {x} be done?",
         "What is the location of {x}?",
+        "At which workspace is {object} {acted} in {x}?",
     ),
     "type": (
         "What type is {x}?",
@@ -109,6 +119,9 @@ FORMAL: dict[str, tuple[str, ...]] = {
         "How should {x} be done according to the sheet?",
         "Is there a note for {x}?",
         "What written instruction comes with {x}?",
+        "What is {x} about?",
+        "Which {topic} does the sheet specify for {x}?",
+        "What {topic} is given for {x}?",
     ),
     "next_step": (
         "What is the next step after {x}?",

@@ -36,13 +36,14 @@ def test_the_committed_set_is_about_held_out_products_only_and_answers_from_thei
 
 def test_hand_written_questions_are_not_the_synthesis_wording(params, graphs):
     """Not the synthesis code's wording: rendering every template of a record's category with
-    every mention of its anchor (the id and each word form) meets at most 2 % of the
+    every mention of its anchor (the id and each word form) and every value of its other
+    fields (verbs, object and tool names) meets at most 2 % of the
     hand-written questions word for word. A few plain questions ("Which station is op 2.1 of
     the PRV20F done at?") are bound to coincide with some template; a set written from the
     templates would coincide nearly everywhere."""
     from pipeline.qa.mentions import word_forms
-    from pipeline.qa.synthesis import fits, template_fields
-    from pipeline.qa.templates import template_ids, template_text
+    from pipeline.qa.synthesis import fits, renderings, template_fields
+    from pipeline.qa.templates import template_ids
 
     records = read_handwritten(REPO / params.paths.handwritten, graphs, set(params.split.test_products))
     facts = {g: {(f.category, f.anchor, f.slots): f for f in graph_facts(graphs[g])}
@@ -53,8 +54,8 @@ def test_hand_written_questions_are_not_the_synthesis_wording(params, graphs):
         graph = graphs[r["graph_id"]]
         fields = template_fields(graph, fact)
         mentions = [fact.anchor, *word_forms(fact.anchor, graph.entity_types[fact.anchor], graph.product)]
-        rendered = {template_text(t).format(x=m, **fields).lower()
-                    for t in template_ids(fact.category) if fits(t, fields) for m in mentions}
+        rendered = {q.lower() for t in template_ids(fact.category) if fits(t, fields) for m in mentions
+                    for q in renderings(t, m, fields)}
         if r["input"].lower() in rendered:
             templated.append(r["input"])
     assert len(templated) <= 0.02 * len(records), templated

@@ -163,3 +163,41 @@ def test_same_seed_same_bytes_other_seed_other_bytes(corpus_graphs, seen_held):
 
     assert build(0) == build(0)
     assert build(0) != build(1)
+
+
+def test_template_fields_name_the_operation_s_verb_object_and_tool_but_never_the_answer(corpus_graphs):
+    from pipeline.qa.synthesis import PARTICIPLE, SYNONYMS, template_fields
+
+    assert set(SYNONYMS) == set(PARTICIPLE)           # every action has its everyday verbs
+    seen_fields = set()
+    for graph in corpus_graphs[:6]:
+        for fact in graph_facts(graph):
+            fields = template_fields(graph, fact)
+            seen_fields |= fields.keys()
+            if "action" in fields:
+                assert len(fields["action"]) == len(fields["acted"]) >= 2
+            for name in ("object", "tool"):
+                for value in fields.get(name, ()):
+                    assert value not in {w for a in fact.answer for w in (a, *word_forms_of(graph, a))}
+    assert {"action", "acted", "object", "tool", "topic"} <= seen_fields
+
+
+def word_forms_of(graph, entity):
+    from pipeline.qa.mentions import word_forms
+    return word_forms(entity, graph.entity_types[entity])
+
+
+def test_a_rendered_question_uses_one_verb_for_action_and_acted(corpus_graphs):
+    from pipeline.qa.synthesis import renderings, template_fields
+
+    graph = corpus_graphs[0]
+    fact = next(f for f in graph_facts(graph) if f.category == "acts_to" and "object" in template_fields(graph, f))
+    fields = template_fields(graph, fact)
+    template = next(t for t in template_ids("acts_to")
+                    if "{object}" in template_text(t) and "{acted}" in template_text(t))
+    options = renderings(template, "op 1.1", fields)
+    assert len(options) == len(fields["acted"]) * len(fields["object"])
+    for seed in range(5):
+        question, _ = render_question(graph, fact, template, "id", random.Random(seed))
+        assert question[0].upper() + question[1:] in {q[0].upper() + q[1:] for q in renderings(template, fact.anchor,
+                                                                                                  fields)}
