@@ -75,8 +75,9 @@ split:
   random_max_steps: 8
 
 qa:
-  train_pairs: 4000          # training QA pairs over training graphs + subgraphs (paper: 22,000; 6000 -> 4000 for the
-                             # one-hour budget: align's time is linear in it)
+  train_pairs: 8000          # training QA pairs over training graphs + subgraphs (paper: 22,000), read once
+                             # (align.epochs 1): on 2026-12-18 (b016077) 8000 x 1 scored held-out Acc 97.7, 4000 x 2
+                             # 94.6, in the same 500 batches; align's time is linear in pairs x epochs
   holdout_fraction: 0.25     # share of each category's templates never used in training
   test_questions_per_graph: null     # null: every fact of every held-out product once
   random_questions_per_graph: 80     # per random graph (null: every fact)
@@ -137,7 +138,7 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
     composition: corr        # sub | mult | corr
     dropout: 0.1
   train_pairs: null          # train on the first N pairs of data/qa/train.json (null: all)
-  epochs: 2                  # paper: up to 100; here 2 epochs of qa.train_pairs fit the one-hour budget (~6 min an epoch)
+  epochs: 1                  # paper: up to 100; here one pass over qa.train_pairs fits the one-hour budget (500 batches)
   batch_size: 16             # paper: 1
   lr: 0.002                  # paper: 1e-4 (batch 1)
   weight_decay: 0.01         # AdamW
@@ -180,8 +181,9 @@ comparison:                  # the paper's Table 2 on our data (stages baseline@
                              # x comparison.epochs, scored on the held-out sample; nested pairs (a smaller budget's
                              # are a subset of a larger one's)
     baseline: document       # the text baseline beside ours (the best at train_pairs: Document, 17.9 nLCS)
-    budgets: [150, 1200]     # training pairs a point besides train_pairs (whose point is ablate@full and
-                             # baseline@BASELINE); at least one
+    budgets: [150, 300]      # training pairs a point besides train_pairs (whose point is ablate@full and
+                             # baseline@BASELINE); at least one. 1200 would cost ~5.5 min on a slow day (ours 75
+                             # batches, Document ~850 pairs): the paper profile runs larger budgets
 
 scoring:                     # how evaluate, baseline@* and ablate@* answer their question sets
   batch_size: 32             # questions answered together (same answers as one at a time, up to float rounding)
