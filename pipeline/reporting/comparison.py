@@ -233,7 +233,7 @@ def _efficiency(curve: dict | None, plot: str | None) -> list[str]:
         lines.append(f"| {p['pairs']} | {_pct(a.get('accuracy'))} / {_pct(b.get('accuracy'))} | "
                      f"{_pct(a.get('nlcs'))} / {_pct(b.get('nlcs'))} | {_margin(p['accuracy_margin'])} | "
                      f"{_margin(p['nlcs_margin'])} |")
-        wins = [f"{label} {_winner(p[f'{k}_margin'], name)} ({_margin(p[f'{k}_margin'])})"
+        wins = [_verdict(label, p[f"{k}_margin"], a.get(k), name)
                 for k, label in (("accuracy", "Acc"), ("nlcs", "nLCS")) if p[f"{k}_margin"] is not None]
         if wins:
             verdicts.append(f"{p['pairs']} pairs: " + ", ".join(wins))
@@ -251,8 +251,11 @@ def _margin(points: float | None) -> str:
     return f"{points:+.1f}" + (" (small)" if abs(points) < SMALL_MARGIN else "")
 
 
-def _winner(points: float, other: str) -> str:
-    return "ours" if points > 0 else other if points < 0 else "a tie"
+def _verdict(label: str, points: float, ours: float | None, other: str) -> str:
+    """'nLCS ours (+11.3)', 'Acc Document (-4.0 (small))', 'Acc a tie (0.0 each)'."""
+    if points == 0:
+        return f"{label} a tie ({_pct(ours)} each)"
+    return f"{label} {'ours' if points > 0 else other} ({_margin(points)})"
 
 
 def _against_rule(sets: dict[str, dict]) -> list[str]:

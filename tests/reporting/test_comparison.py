@@ -55,18 +55,19 @@ def curve():
     return efficiency_curve("document", [
         {"pairs": 600, "ours": metrics(0.5, 0.9, 125, 0.05), "document": metrics(0.1, 0.2, 280, 0.1)},
         {"pairs": 150, "ours": metrics(0.2, 0.25, 125, 0.05), "document": metrics(0.15, 0.3, 280, 0.1)},
+        {"pairs": 50, "ours": metrics(0.0, 0.1, 125, 0.05), "document": metrics(0.0, 0.0, 280, 0.1)},
     ])
 
 
 def test_efficiency_curve_is_sorted_by_budget_with_margins_and_a_verdict_per_budget(tmp_path):
     c = curve()
-    assert [p["pairs"] for p in c["points"]] == [150, 600]
-    assert [(p["accuracy_margin"], p["nlcs_margin"]) for p in c["points"]] == [(5.0, -5.0), (40.0, 70.0)]
+    assert [p["pairs"] for p in c["points"]] == [50, 150, 600]
+    assert [(p["accuracy_margin"], p["nlcs_margin"]) for p in c["points"]] == [(0.0, 10.0), (5.0, -5.0), (40.0, 70.0)]
     md = render_markdown({**report(), "efficiency": c}, {"scores": "s.png", "latency": "l.png", "efficiency": "e.png"})
     assert "| 150 | 20.0 / 15.0 | 25.0 / 30.0 | +5.0 (small) | -5.0 (small) |" in md
     assert "| 600 | 50.0 / 10.0 | 90.0 / 20.0 | +40.0 | +70.0 |" in md
-    assert ("150 pairs: Acc ours (+5.0 (small)), nLCS Document (-5.0 (small)); "
-            "600 pairs: Acc ours (+40.0), nLCS ours (+70.0)") in md
+    assert ("50 pairs: Acc a tie (0.0 each), nLCS ours (+10.0); 150 pairs: Acc ours (+5.0 (small)), "
+            "nLCS Document (-5.0 (small)); 600 pairs: Acc ours (+40.0), nLCS ours (+70.0)") in md
     assert "![Acc and nLCS against training pairs](e.png)" in md
     sample_efficiency(c, tmp_path / "e.png")
     assert (tmp_path / "e.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
