@@ -472,9 +472,9 @@ stages:
             cache: false
 
   efficiency:
-    foreach: ${comparison.efficiency.budgets}   # one stage a budget: efficiency@150, ...
+    foreach: ${comparison.efficiency.shares}   # one stage a point: efficiency@quarter, efficiency@half
     do:
-      cmd: python stages/efficiency.py ${item}
+      cmd: python stages/efficiency.py ${key}
       deps:
         - stages/efficiency.py
         - pipeline/__init__.py
@@ -523,11 +523,13 @@ stages:
         - comparison.retrieval_tokens
         - comparison.lora
         - comparison.ablations.full
+        - comparison.train_pairs
         - comparison.efficiency.baseline
+        - comparison.efficiency.shares.${key}
         - scoring
         - ingest.documents_dir
       metrics:
-        - ${paths.efficiency}/${item}.json:
+        - ${paths.efficiency}/${key}.json:
             cache: false
 
   keyword_rule:       # the simplest rule that could answer (no training), on evaluate's sets

@@ -39,7 +39,7 @@ paths:                       # every file and directory a stage reads or writes:
   comparison_train: data/comparison/train.json # the training pairs of every baseline and ablation
   baselines: reports/comparison/baselines      # METHOD.json and METHOD/ (its predictions)
   ablations: reports/comparison/ablations      # NAME.json and NAME/ (its predictions)
-  efficiency: reports/comparison/efficiency    # PAIRS.json: ours and the baseline at one budget (efficiency@PAIRS)
+  efficiency: reports/comparison/efficiency    # NAME.json: ours and the baseline at one budget (efficiency@NAME)
   comparison_markdown: reports/comparison.md
   comparison_report: reports/comparison.json
   comparison_plots: reports/comparison/plots   # scores.png, latency.png, efficiency.png
@@ -176,14 +176,14 @@ comparison:                  # the paper's Table 2 on our data (stages baseline@
     no_entity: {ablation: no_entity}
     softmax: {projector_activation: softmax}
     paper_mode: {mode: paper}   # the paper's model: graph_encoder's question-agnostic embeddings, no GCN trained here
-  efficiency:                # the sample-efficiency curve (stages efficiency@PAIRS, plot reports/comparison/plots/
+  efficiency:                # the sample-efficiency curve (stages efficiency@NAME, plot reports/comparison/plots/
                              # efficiency.png): ours (the `full` overrides) and one text baseline, each budget
                              # x comparison.epochs, scored on the held-out sample; nested pairs (a smaller budget's
                              # are a subset of a larger one's)
     baseline: document       # the text baseline beside ours (the best at train_pairs: Document, 17.9 nLCS)
-    budgets: [150, 300]      # training pairs a point besides train_pairs (whose point is ablate@full and
-                             # baseline@BASELINE); at least one. 1200 would cost ~5.5 min on a slow day (ours 75
-                             # batches, Document ~850 pairs): the paper profile runs larger budgets
+    shares: {quarter: 0.25, half: 0.5}   # point name -> share of comparison.train_pairs (600: 150 and 300 pairs),
+                             # besides train_pairs itself (ablate@full and baseline@BASELINE); at least one. A point
+                             # at 2x (1200) would cost ~5.5 min on a slow day (ours 75 batches, Document ~850 pairs)
 
 scoring:                     # how evaluate, baseline@* and ablate@* answer their question sets
   batch_size: 32             # questions answered together (same answers as one at a time, up to float rounding)

@@ -30,7 +30,6 @@ comparison.random_questions: null
 comparison.retrieval_tokens: 8192
 comparison.baselines: [text_triple, text_triple_lora, document, document_lora]
 comparison.lora.target_modules: [q_proj, v_proj]
-comparison.efficiency.budgets: [2000, 6000]   # beside train_pairs' 22000
 # Stacked scenes and the detector at the paper's scale: 2,000 images (500 scenes x 4 views)
 # of every product, YOLO11-seg at 640 for 100 epochs on the GPU.
 scenes.products: null

@@ -25,7 +25,6 @@ comparison.test_questions: 8
 comparison.random_questions: 8
 comparison.retrieval_tokens: 128
 comparison.baselines: [text_triple, text_triple_lora, document, document_lora]
-comparison.efficiency.budgets: [12]   # the curve's other point beside train_pairs
 # half of the 240 held-out questions timed at batch 1 (evenly spread), so the comparison's
 # 8-question sample holds timed ones for its latency plot
 scoring.timed_questions: 120

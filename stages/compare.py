@@ -55,7 +55,7 @@ def main() -> None:
     baselines = {m: read_json(f"{paths.baselines}/{m}.json") for m in c.baselines}
     ablations = {n: read_json(f"{paths.ablations}/{n}.json") for n in c.ablations}
     e = c.efficiency     # the curve's point at train_pairs is ablate@full beside baseline@BASELINE
-    points = [read_json(f"{paths.efficiency}/{pairs}.json") for pairs in e.budgets]
+    points = [read_json(f"{paths.efficiency}/{name}.json") for name in e.shares]
     points = [{"pairs": p["pairs"], "ours": p["ours"]["test"], e.baseline: p[e.baseline]["test"]} for p in points]
     points.append({"pairs": c.train_pairs, "ours": ablations["full"]["test"],
                    e.baseline: baselines[e.baseline]["test"]})

@@ -267,9 +267,10 @@ def check_comparison(root: Path, params: dict) -> None:
     ablations = report["ablations"]
     assert ablations["no_relation"]["test"]["context_tokens"] < ablations["full"]["test"]["context_tokens"]
     c = params["comparison"]
-    curve = report["efficiency"]     # the sample-efficiency curve: the profile's budgets and train_pairs
+    curve = report["efficiency"]     # the sample-efficiency curve: shares of train_pairs (24: 6, 12), and it
     assert curve["baseline"] == c["efficiency"]["baseline"]
-    assert [p["pairs"] for p in curve["points"]] == sorted([*c["efficiency"]["budgets"], c["train_pairs"]])
+    budgets = [round(share * c["train_pairs"]) for share in c["efficiency"]["shares"].values()]
+    assert [p["pairs"] for p in curve["points"]] == sorted([*budgets, c["train_pairs"]])
     assert all(p[k]["questions"] == c["test_questions"] for p in curve["points"] for k in ("ours", "baseline"))
     markdown = (root / "reports" / "comparison.md").read_text()
     images = re.findall(r"\]\(([^)]+\.png)\)", markdown)
@@ -362,7 +363,7 @@ def test_tiny_profile_runs_every_stage_then_a_remote_restores_it(clone, tmp_path
     params = yaml.safe_load((clone / "params.yaml").read_text())
     assert params["align"]["train_pairs"] == 32 and params["scenes"]["scenes"] == 4     # the profile applied
     stages = set(run(["dvc", "stage", "list", "--name-only"], clone).stdout.split())
-    assert {"ingest", "align", "baseline@document_lora", "ablate@softmax", "efficiency@12", "compare", "grasp",
+    assert {"ingest", "align", "baseline@document_lora", "ablate@softmax", "efficiency@quarter", "compare", "grasp",
             "report"} <= stages
     assert set(yaml.safe_load((clone / "dvc.lock").read_text())["stages"]) == stages
     again = run(["dvc", "repro"], clone)

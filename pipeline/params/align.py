@@ -76,11 +76,19 @@ class LoraParams(Section):
 
 class EfficiencyParams(Section):
     """The sample-efficiency curve: ours (the ``full`` ablation's overrides) and one text
-    baseline trained at more budgets than ``train_pairs`` (stages ``efficiency@PAIRS``)."""
+    baseline trained at more budgets than ``train_pairs`` (stages ``efficiency@NAME``).
+
+    A point is a share of ``comparison.train_pairs``, so every profile's curve has the same
+    stages (DVC keeps a lock entry per stage name: budgets as names would leave one profile's
+    stages in another's lock) and scales with its budget."""
 
     baseline: Literal[METHODS]         # the text baseline beside ours (one of comparison.baselines)
-    budgets: Annotated[list[Annotated[int, Field(ge=1)]], Field(min_length=1)]   # training pairs a point, besides
-                                       # train_pairs (whose point is the full ablation and baseline@BASELINE)
+    shares: Annotated[dict[str, Annotated[float, Field(gt=0)]], Field(min_length=1)]   # point name -> share of
+                                       # train_pairs (whose own point is the full ablation and baseline@BASELINE)
+
+    def budgets(self, train_pairs: int) -> dict[str, int]:
+        """Point name -> training pairs (the share of ``train_pairs``, rounded, at least 1)."""
+        return {name: max(1, round(share * train_pairs)) for name, share in self.shares.items()}
 
 
 class ComparisonParams(Section):
@@ -109,11 +117,11 @@ class ComparisonParams(Section):
                                                     f"({', '.join(self.baselines)}), got {e.baseline!r}")
         if "full" not in self.ablations:
             raise FieldError("efficiency", "needs the ablation `full` (the curve's point at train_pairs)")
-        points = [*e.budgets, self.train_pairs]
+        points = [*e.budgets(self.train_pairs).values(), self.train_pairs]
         repeated = sorted({b for b in points if points.count(b) > 1})
         if repeated:
-            raise FieldError("efficiency.budgets", f"repeats a budget (train_pairs included): "
-                                                   f"{', '.join(map(str, repeated))}")
+            raise FieldError("efficiency.shares", f"give the same budget twice (train_pairs {self.train_pairs} "
+                                                  f"included): {', '.join(map(str, repeated))} pairs")
         return self
 
 

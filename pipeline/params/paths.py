@@ -61,7 +61,7 @@ class PathsParams(Section):
     comparison_train: RepoPath       # the comparison's training pairs
     baselines: RepoPath              # METHOD.json and METHOD/ (predictions) a baseline
     ablations: RepoPath              # NAME.json and NAME/ (predictions) an ablation
-    efficiency: RepoPath             # PAIRS.json a sample-efficiency budget (ours and the baseline)
+    efficiency: RepoPath             # NAME.json a sample-efficiency point (ours and the baseline)
     comparison_markdown: RepoPath
     comparison_report: RepoPath
     comparison_plots: RepoPath       # scores.png, latency.png, efficiency.png

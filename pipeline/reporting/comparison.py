@@ -15,7 +15,7 @@ Rows of the main table (held-out products, the comparison sample of questions):
                          of each set beside ours (``against_rule``)
 
 The sample-efficiency curve (``efficiency``): ours (ablation ``full``'s overrides) and one
-text baseline at each budget of comparison.efficiency.budgets plus comparison.train_pairs,
+text baseline at each share of comparison.train_pairs (comparison.efficiency.shares) and at it,
 held-out products, one seed a point.
 """
 

@@ -51,10 +51,12 @@ def test_the_choices_are_the_alignment_packages_own():
     (lambda d: d["comparison"]["efficiency"].update(baseline="text_triple_lora"),
      "comparison.efficiency.baseline: must be one of comparison.baselines (text_triple, document), "
      "got 'text_triple_lora'"),
-    (lambda d: d["comparison"]["efficiency"].update(budgets=[150, 600]),
-     "comparison.efficiency.budgets: repeats a budget (train_pairs included): 600"),
-    (lambda d: d["comparison"]["efficiency"].update(budgets=[]),
-     "comparison.efficiency.budgets: must have at least 1 item, got []"),
+    (lambda d: d["comparison"]["efficiency"].update(shares={"a": 0.25, "b": 1.0}),
+     "comparison.efficiency.shares: give the same budget twice (train_pairs 600 included): 600 pairs"),
+    (lambda d: d["comparison"]["efficiency"].update(shares={}),
+     "comparison.efficiency.shares: must have at least 1 item, got {}"),
+    (lambda d: d["comparison"]["efficiency"].update(shares={"a": 0}),
+     "comparison.efficiency.shares.a: must be > 0, got 0"),
     (lambda d: d["comparison"]["ablations"].pop("full"),
      "comparison.efficiency: needs the ablation `full` (the curve's point at train_pairs)"),
 ])
