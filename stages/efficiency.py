@@ -9,7 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pipeline.alignment.flows import ablation_flow, ablation_params
+from pipeline.alignment.flows import ablation_flow, ablation_params, read_records
 from pipeline.baselines.flows import baseline_flow
 from pipeline.errors import ConfigError
 from pipeline.io import atomic_write_json
@@ -27,11 +27,7 @@ def main() -> None:
                           "comparison.efficiency.shares)")
     name = sys.argv[1]
     pairs = budgets[name]
-    train = params.paths.qa_file("train")
-    try:
-        records = json.loads(Path(train).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        raise ConfigError(f"{train}: cannot read ({e}); run the qa stage") from None
+    records = read_records(paths.qa_file("train"))
     test = {"test": paths.qa_file("test")}
     sizes = {"test": c.test_questions}
     baseline = c.efficiency.baseline
