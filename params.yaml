@@ -150,6 +150,17 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
   device: cpu                # cpu | cuda
   ablation: none             # none (ours) | no_gcn (semantic rows only) | no_relation (no relation tokens)
                              # | no_entity (no entity tokens in the context; the pointer still ranks them)
+  init: scratch              # scratch: a fresh model | base: fine-tune the promoted base (align.base.path) on the
+                             # pairs of products new or changed since it was trained + a replay sample of the others
+                             # (docs/add-a-product.md; the comparison's runs always start from scratch)
+  base:                      # init base only
+    path: models/base/qa     # the promoted base (`assemmate promote`: a copy of models/qa, tracked by `dvc add` in
+                             # models/base/qa.dvc); not a DVC dependency, so that a clone without it runs from scratch
+    md5: null                # the base's md5, printed by `assemmate promote`: another model there is refused, and
+                             # a new base reruns align
+    replay: 1.0              # replayed pairs of the unchanged products per new pair (seeded, each product its share)
+    epochs: 1                # passes over the new + replayed pairs
+    lr: 0.001                # peak learning rate of the fine-tuning (same warm-up and cosine decay)
 
 comparison:                  # the paper's Table 2 on our data (stages baseline@*, ablate@*, compare)
   # every baseline and ablation run trains with align's optimiser settings on this smaller budget

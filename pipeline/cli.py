@@ -4,12 +4,14 @@
   assemmate profile NAME         print the `-S` overrides of a profile for `dvc exp run`
   assemmate ask --graph G ...    answer questions about an assembly graph with the trained model
   assemmate handwritten FILE     (re-)answer the hand-written test set from the graphs
+  assemmate promote              make the trained QA model the base that `align.init: base` fine-tunes
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -148,6 +150,24 @@ def cmd_handwritten(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_promote(args: argparse.Namespace) -> int:
+    from pipeline.alignment.base import promote
+    from pipeline.params import load_params
+
+    params = load_params(PARAMS_FILE)
+    model, base = args.model or params.paths.qa_model, args.to or params.align.base.path
+    md5 = promote(model, base)
+    print(f"{model} -> {base} (md5 {md5})")
+    if not args.no_dvc:
+        added = subprocess.run([sys.executable, "-m", "dvc", "add", base], capture_output=True, text=True)
+        if added.returncode != 0:
+            print(f"error: `dvc add {base}` failed: {(added.stderr or added.stdout).strip()}", file=sys.stderr)
+            return 1
+        print(f"tracked by {base}.dvc: `git add {base}.dvc {Path(base).parent}/.gitignore`, then `dvc push`")
+    print(f"to fine-tune from it, set in params.yaml: align.init: base, align.base.md5: {md5}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="assemmate", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -196,6 +216,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="graph directory (default: params.yaml's paths.graphs, from the ingest stage)")
     p.add_argument("--out", default=None, metavar="FILE", help="write here instead of over FILE")
     p.set_defaults(func=cmd_handwritten)
+
+    p = sub.add_parser("promote", help="make the trained QA model the base that align.init: base fine-tunes",
+                       description="Copy the trained QA model (paths.qa_model) to align.base.path, track it with "
+                                   "`dvc add` and print its md5 for align.base.md5 (docs/add-a-product.md).")
+    p.add_argument("--model", default=None, metavar="DIR", help="the model to promote (default: paths.qa_model)")
+    p.add_argument("--to", default=None, metavar="DIR", help="where the base goes (default: align.base.path)")
+    p.add_argument("--no-dvc", action="store_true", help="copy only; do not run `dvc add`")
+    p.set_defaults(func=cmd_promote)
     return parser
 
 

@@ -6,11 +6,12 @@ import functools
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import torch
 
+from pipeline.alignment.base import fine_tuning_records, load_base, product_fingerprints, start_from
 from pipeline.alignment.checkpoint import build_qa_model, load_qa_model
 from pipeline.alignment.data import Example, QAInputs
 from pipeline.alignment.inference import Answerer, QAEngine, score_records
@@ -24,6 +25,7 @@ from pipeline.graphs.graph import KnowledgeGraph
 from pipeline.graphs.store import read_graphs
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.align import AlignParams, with_overrides
+from pipeline.params.encoders import TextEncoderParams
 from pipeline.params.parallel import ParallelParams
 from pipeline.params.scoring import ScoringParams
 from pipeline.qa.sampling import comparison_sample
@@ -54,6 +56,8 @@ class AlignResult:
     trainable_parameters: int
     seconds: float
     inputs: QAInputs               # how the model sees a question (for scoring it right away)
+    products: dict[str, str] = field(default_factory=dict)   # trained product -> graph fingerprint (base.py)
+    init: dict = field(default_factory=lambda: {"from": "scratch"})   # where training started
 
 
 def ground(inputs: QAInputs, records: list[dict], graphs: dict[str, KnowledgeGraph]) -> list[Example]:
@@ -65,38 +69,61 @@ def ground(inputs: QAInputs, records: list[dict], graphs: dict[str, KnowledgeGra
             for r in records]
 
 
+@dataclass(frozen=True)
+class BaseStart:
+    """Start from the promoted base in ``directory`` (``align.init: base``, :mod:`pipeline.alignment.base`)."""
+
+    directory: str
+    text_encoder: TextEncoderParams      # the current text encoder, which the base must share
+
+
 @stage_flow("align")
 def align_flow(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
-               params: AlignParams, seed: int) -> AlignResult:
-    """Alignment tuning on the training QA pairs (their graphs: training subgraphs)."""
-    return fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed)
+               params: AlignParams, seed: int, start: BaseStart | None = None) -> AlignResult:
+    """Alignment tuning on the training QA pairs (their graphs: training subgraphs), from a
+    fresh model or, with ``start``, fine-tuning the promoted base."""
+    return fit_qa_model(train_path, graph_dirs, semantic_dir, graph_encoder_dir, params, seed, start=start)
 
 
 def fit_qa_model(train_path: str, graph_dirs: list[str], semantic_dir: str, graph_encoder_dir: str,
-                 params: AlignParams, seed: int, label: str = "align") -> AlignResult:
+                 params: AlignParams, seed: int, label: str = "align", start: BaseStart | None = None) -> AlignResult:
     """Build and train a QA model (inside a stage's flow: its logger reports the batches
-    and epochs, ``label`` naming the training)."""
+    and epochs, ``label`` naming the training). With ``start`` the model starts from the
+    base and trains on :func:`~pipeline.alignment.base.fine_tuning_records` with
+    ``align.base``'s epochs and learning rate."""
     logger = get_run_logger()
-    start = time.perf_counter()
+    start_time = time.perf_counter()
     dictionary = Dictionary.load(f"{semantic_dir}/dictionary.json")
     names, semantic, _ = load_vectors(f"{semantic_dir}/vectors.safetensors")
     if names != dictionary.names:
         raise ConfigError(f"{semantic_dir}: vectors do not match the dictionary; rerun the text_encoder stage")
     graphs = graphs_by_id(graph_dirs)
     records = read_records(train_path)[:params.train_pairs]
+    products = product_fingerprints(records, graphs)
     seed_torch(seed)
     model, inputs = build_qa_model(params, dictionary, semantic, graph_encoder_dir)
+    settings = TrainSettings.from_params(params, seed=seed)
+    init: dict = {"from": "scratch"}
+    if start is not None:
+        base = load_base(start.directory, params.base.md5, model, params, start.text_encoder)
+        start_from(model, base)
+        tuning = fine_tuning_records(records, products, base.products, params.base.replay, seed)
+        records = tuning.records
+        settings = replace(settings, epochs=params.base.epochs, lr=params.base.lr)
+        init = {"from": "base", "base": start.directory, "base_md5": base.md5, "changed_products": tuning.changed,
+                "new_pairs": tuning.new_pairs, "replayed_pairs": tuning.replayed_pairs}
+        logger.info("from the base %s (md5 %s): %d pairs of %s, new or changed since, and %d replayed",
+                    start.directory, base.md5, tuning.new_pairs, ", ".join(tuning.changed), tuning.replayed_pairs)
     grounded = ground(inputs, records, graphs)
     examples = [e for e in grounded if e.trainable(params.decoder)]
     trainable = sum(p.numel() for n, p in model.named_parameters() if not n.startswith("backbone."))
     logger.info("%s mode, %s decoder: %d pairs, %d with every answer entity (program: the anchor) in the "
                 "context, %d trainable parameters", params.mode, params.decoder, len(grounded), len(examples),
                 trainable)
-    settings = TrainSettings.from_params(params, seed=seed)
     curve = train(model, examples, inputs, graphs, settings, log=logger.info, label=label)
     return AlignResult(model.cpu(), dictionary, semantic, curve, len(examples), len(grounded) - len(examples),
                        sum(e.context_length for e in grounded) / max(1, len(grounded)), trainable,
-                       time.perf_counter() - start, inputs)
+                       time.perf_counter() - start_time, inputs, products, init)
 
 
 @dataclass

@@ -4,14 +4,16 @@ budget, each ablation a set of ``align`` overrides checked like ``align`` itself
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, ValidationInfo, model_validator
 
-from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, MODES
+from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, INITS, MODES
 from pipeline.baselines.choices import METHODS
 from pipeline.encoders.choices import COMPOSITIONS
-from pipeline.params.base import Device, FieldError, Section, describe, dotted
+from pipeline.params.base import Device, FieldError, Section, describe, dotted, rule
+from pipeline.params.paths import RepoPath
 
 
 class BackboneParams(Section):
@@ -28,6 +30,21 @@ class GCNParams(Section):
     layers: Annotated[int, Field(ge=0)]
     composition: Literal[COMPOSITIONS]
     dropout: Annotated[float, Field(ge=0, lt=1)]
+
+
+Md5 = Annotated[str, rule(lambda v: re.fullmatch(r"[0-9a-f]{32}", v) is not None, "32 lowercase hex digits")]
+
+
+class BaseStartParams(Section):
+    """``align.init: base``: fine-tune the promoted model at ``path``
+    (:mod:`pipeline.alignment.base`) on the pairs of products new or changed since it was
+    trained, plus a replay sample of the others' pairs."""
+
+    path: RepoPath                     # the promoted base (a models/qa copy tracked by `dvc add`)
+    md5: Md5 | None                    # the base's md5 (`assemmate promote` prints it); init base needs it
+    replay: Annotated[float, Field(ge=0)]   # replayed pairs of unchanged products per new pair
+    epochs: Annotated[int, Field(ge=1)]
+    lr: Annotated[float, Field(gt=0)]
 
 
 class AlignParams(Section):
@@ -57,12 +74,21 @@ class AlignParams(Section):
     penalty_max_ratio: Annotated[float, Field(ge=0)]
     device: Device
     ablation: Literal[ABLATIONS]       # none (ours) | no_gcn | no_relation | no_entity (pipeline.alignment.model)
+    init: Literal[INITS]               # scratch: a fresh model | base: fine-tune the promoted base (align stage only)
+    base: BaseStartParams
 
     @model_validator(mode="after")
     def _generate_needs_causal(self) -> AlignParams:
         if self.decoder == "generate" and self.backbone.kind != "causal":
             raise FieldError("decoder", f"must be pointer or program with backbone.kind {self.backbone.kind!r} "
                                         f"(generate needs a causal backbone), got {self.decoder!r}")
+        return self
+
+    @model_validator(mode="after")
+    def _base_named(self) -> AlignParams:
+        if self.init == "base" and self.base.md5 is None:
+            raise FieldError("base.md5", "must name the promoted base with init base (`assemmate promote` prints "
+                                         "it), got null")
         return self
 
 

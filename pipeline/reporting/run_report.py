@@ -119,6 +119,15 @@ def provenance_section(r: ReportInputs) -> str:
     return "\n".join(parts)
 
 
+def _start(init: dict | None) -> str:
+    """Where align's training started (``align.init``), for the provenance of the QA model."""
+    if not init or init.get("from") != "base":
+        return "It started from a fresh model (`align.init: scratch`)."
+    return (f"It was fine-tuned from the promoted base `{init['base']}` (md5 `{init['base_md5']}`) on the "
+            f"{init['new_pairs']} pairs of {', '.join(init['changed_products'])} (new or changed since) and "
+            f"{init['replayed_pairs']} replayed pairs of the other products (`align.init: base`).")
+
+
 def qa_section(r: ReportInputs) -> str:
     metrics = r.files["qa_metrics"]
     align = r.files["align"]
@@ -143,8 +152,8 @@ def qa_section(r: ReportInputs) -> str:
         f"The `align` stage trained on {align['train_pairs']} pairs ({align['mode']} mode, {align['decoder']} "
         f"decoder, backbone `{align['backbone']}`, {align['trainable_parameters']} trainable parameters, "
         f"{processes} training process{'es' if processes > 1 else ''}); "
-        f"final loss {align['final_loss']}. Acc: single-hop exact match; nLCS and wJaccard: multi-hop answers "
-        "(definitions: DESIGN.md).",
+        f"final loss {align['final_loss']}. {_start(align.get('init'))} Acc: single-hop exact match; nLCS and "
+        "wJaccard: multi-hop answers (definitions: DESIGN.md).",
         "", _table(["set", "questions", "single-hop", "multi-hop", "Acc", "nLCS", "wJaccard", "multi-hop exact",
                     "in-context tokens", "s / question"], rows),
         "", "### Random graphs by level", "",
