@@ -776,6 +776,7 @@ stages:
       - pipeline/progress.py
       - pipeline/vision/__init__.py
       - pipeline/vision/detector.py
+      - pipeline/vision/detector_base.py
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
       - pipeline/vision/offline.py
@@ -822,6 +823,7 @@ stages:
       - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/detector.py
+      - pipeline/vision/detector_base.py
       - pipeline/vision/enhance.py
       - pipeline/vision/objects.py
       - pipeline/vision/offline.py

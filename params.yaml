@@ -258,6 +258,11 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
   mosaic: 1.0                # mosaic augmentation probability
   close_mosaic: 3            # last epochs without mosaic
   device: cpu                # cpu | cuda[:N]
+  init: scratch              # scratch: from the yaml (or weights) | base: fine-tune the promoted detector, its
+                             # classes carried over by name (new classes start fresh; docs/add-a-product.md)
+  base:                      # init base only
+    path: models/base/detector   # `assemmate promote detector`: a models/detector copy, tracked by `dvc add`
+    md5: null                # its md5, printed by promote: another detector there is refused, a new one reruns
 
 grasp:                       # stage grasp: QA answers -> grasp plans run by a Panda in ManiSkill
   robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with

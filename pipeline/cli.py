@@ -4,7 +4,7 @@
   assemmate profile NAME         print the `-S` overrides of a profile for `dvc exp run`
   assemmate ask --graph G ...    answer questions about an assembly graph with the trained model
   assemmate handwritten FILE     (re-)answer the hand-written test set from the graphs
-  assemmate promote              make the trained QA model the base that `align.init: base` fine-tunes
+  assemmate promote [detector]   make the trained QA model (or detector) the base `init: base` fine-tunes
 """
 
 from __future__ import annotations
@@ -151,11 +151,17 @@ def cmd_handwritten(args: argparse.Namespace) -> int:
 
 
 def cmd_promote(args: argparse.Namespace) -> int:
-    from pipeline.alignment.base import promote
     from pipeline.params import load_params
 
     params = load_params(PARAMS_FILE)
-    model, base = args.model or params.paths.qa_model, args.to or params.align.base.path
+    if args.what == "qa":
+        from pipeline.alignment.base import promote
+
+        model, base, key = args.model or params.paths.qa_model, args.to or params.align.base.path, "align"
+    else:
+        from pipeline.vision.detector_base import promote_detector as promote
+
+        model, base, key = args.model or params.paths.detector, args.to or params.detector.base.path, "detector"
     md5 = promote(model, base)
     print(f"{model} -> {base} (md5 {md5})")
     if not args.no_dvc:
@@ -164,7 +170,7 @@ def cmd_promote(args: argparse.Namespace) -> int:
             print(f"error: `dvc add {base}` failed: {(added.stderr or added.stdout).strip()}", file=sys.stderr)
             return 1
         print(f"tracked by {base}.dvc: `git add {base}.dvc {Path(base).parent}/.gitignore`, then `dvc push`")
-    print(f"to fine-tune from it, set in params.yaml: align.init: base, align.base.md5: {md5}")
+    print(f"to fine-tune from it, set in params.yaml: {key}.init: base, {key}.base.md5: {md5}")
     return 0
 
 
@@ -217,11 +223,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, metavar="FILE", help="write here instead of over FILE")
     p.set_defaults(func=cmd_handwritten)
 
-    p = sub.add_parser("promote", help="make the trained QA model the base that align.init: base fine-tunes",
-                       description="Copy the trained QA model (paths.qa_model) to align.base.path, track it with "
-                                   "`dvc add` and print its md5 for align.base.md5 (docs/add-a-product.md).")
-    p.add_argument("--model", default=None, metavar="DIR", help="the model to promote (default: paths.qa_model)")
-    p.add_argument("--to", default=None, metavar="DIR", help="where the base goes (default: align.base.path)")
+    p = sub.add_parser("promote", help="make the trained QA model (or detector) the base the next run fine-tunes",
+                       description="Copy the trained QA model (paths.qa_model) to align.base.path, or the detector "
+                                   "(paths.detector) to detector.base.path, track the copy with `dvc add` and print "
+                                   "its md5 for align.base.md5 / detector.base.md5 (docs/add-a-product.md).")
+    p.add_argument("what", nargs="?", choices=("qa", "detector"), default="qa", help="which model (default: qa)")
+    p.add_argument("--model", default=None, metavar="DIR", help="the model directory (default: its paths key)")
+    p.add_argument("--to", default=None, metavar="DIR", help="where the base goes (default: its base.path)")
     p.add_argument("--no-dvc", action="store_true", help="copy only; do not run `dvc add`")
     p.set_defaults(func=cmd_promote)
     return parser

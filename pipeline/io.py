@@ -7,6 +7,7 @@ interrupted or failing stage never leaves a partial file or directory behind.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
@@ -68,3 +69,12 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
         raise
     if old is not None:
         shutil.rmtree(old) if old.is_dir() else old.unlink()
+
+
+def directory_md5(directory: str | Path) -> str:
+    """md5 of a directory's files, names included: of the sorted lines ``RELPATH<TAB>MD5``
+    (the md5 of the file's bytes). Equal iff the directories hold the same files."""
+    directory = Path(directory)
+    lines = [f"{path.relative_to(directory).as_posix()}\t{hashlib.md5(path.read_bytes()).hexdigest()}\n"
+             for path in sorted(p for p in directory.rglob("*") if p.is_file())]
+    return hashlib.md5("".join(lines).encode("utf-8")).hexdigest()

@@ -34,7 +34,7 @@ from pipeline.alignment.checkpoint import read_config
 from pipeline.alignment.model import GraphQAModel
 from pipeline.errors import ConfigError
 from pipeline.graphs.graph import KnowledgeGraph
-from pipeline.io import atomic_directory
+from pipeline.io import atomic_directory, directory_md5
 from pipeline.params.align import AlignParams
 from pipeline.params.encoders import TextEncoderParams
 from pipeline.qa.sampling import training_sample
@@ -42,15 +42,6 @@ from pipeline.qa.sampling import training_sample
 MODEL_FILE = "model.safetensors"
 # the text encoder's settings that decide a name's vector (batch size and device do not)
 TEXT_ENCODER_KEYS = ("model_path", "pooling", "normalize", "max_length")
-
-
-def directory_md5(directory: str | Path) -> str:
-    """md5 of a directory's files: of the sorted lines ``RELPATH<TAB>MD5 OF ITS BYTES``."""
-    directory = Path(directory)
-    lines = []
-    for path in sorted(p for p in directory.rglob("*") if p.is_file()):
-        lines.append(f"{path.relative_to(directory).as_posix()}\t{hashlib.md5(path.read_bytes()).hexdigest()}\n")
-    return hashlib.md5("".join(lines).encode("utf-8")).hexdigest()
 
 
 def graph_fingerprint(graph: KnowledgeGraph) -> str:

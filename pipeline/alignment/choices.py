@@ -12,4 +12,3 @@ DECODERS = ("pointer", "program", "generate")              # how an answer is re
 ABLATIONS = ("none", "no_gcn", "no_relation", "no_entity")  # the paper's Table 3 (see model.py)
 ACTIVATIONS = ("softmax", "none")                          # on each projector's output
 BACKBONE_KINDS = ("encoder", "causal")                     # AutoModel | AutoModelForCausalLM
-INITS = ("scratch", "base")                                # where align's training starts (base.py)

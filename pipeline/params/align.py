@@ -4,15 +4,14 @@ budget, each ablation a set of ``align`` overrides checked like ``align`` itself
 
 from __future__ import annotations
 
-import re
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, ValidationInfo, model_validator
 
-from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, INITS, MODES
+from pipeline.alignment.choices import ABLATIONS, ACTIVATIONS, BACKBONE_KINDS, DECODERS, MODES
 from pipeline.baselines.choices import METHODS
 from pipeline.encoders.choices import COMPOSITIONS
-from pipeline.params.base import Device, FieldError, Section, describe, dotted, rule
+from pipeline.params.base import INITS, Device, FieldError, Md5, Section, describe, dotted
 from pipeline.params.paths import RepoPath
 
 
@@ -30,9 +29,6 @@ class GCNParams(Section):
     layers: Annotated[int, Field(ge=0)]
     composition: Literal[COMPOSITIONS]
     dropout: Annotated[float, Field(ge=0, lt=1)]
-
-
-Md5 = Annotated[str, rule(lambda v: re.fullmatch(r"[0-9a-f]{32}", v) is not None, "32 lowercase hex digits")]
 
 
 class BaseStartParams(Section):

@@ -76,6 +76,10 @@ def rule(test: Callable[[Any], bool], allowed: str) -> AfterValidator:
     return AfterValidator(check)
 
 
+Md5 = Annotated[str, rule(lambda v: re.fullmatch(r"[0-9a-f]{32}", v) is not None, "32 lowercase hex digits")]
+INITS = ("scratch", "base")          # where a stage's training starts: a fresh model | a promoted base
+
+
 def low_high(minimum: float, *, above: bool = False) -> AfterValidator:
     """A ``[low, high]`` pair with ``minimum <= low <= high`` (``minimum < low`` with ``above``)."""
     sign = "<" if above else "<="

@@ -8,7 +8,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from pipeline.params.base import Device, FieldError, Section, low_high, rule
+from pipeline.params.base import INITS, Device, FieldError, Md5, Section, low_high, rule
+from pipeline.params.paths import RepoPath
 
 OPTIMIZERS = ("SGD", "AdamW", "Adam", "auto")   # ultralytics' optimizer names
 
@@ -70,6 +71,14 @@ class ScenesParams(Section):
         return self
 
 
+class DetectorBaseParams(Section):
+    """``detector.init: base``: fine-tune the promoted detector at ``path`` (its classes
+    carried over by name, :mod:`pipeline.vision.detector_base`)."""
+
+    path: RepoPath                     # a models/detector copy (`assemmate promote detector`)
+    md5: Md5 | None                    # its md5, printed by promote; init base needs it
+
+
 class DetectorParams(Section):
     model: Annotated[str, rule(lambda v: v.endswith(".yaml"), "an ultralytics model yaml (yolo11n-seg.yaml)")]
     weights: str | None                # a local .pt to fine-tune from (never downloaded); null: from scratch
@@ -85,3 +94,14 @@ class DetectorParams(Section):
     mosaic: Annotated[float, Field(ge=0, le=1)]    # mosaic augmentation probability
     close_mosaic: int                              # last epochs without mosaic
     device: Device
+    init: Literal[INITS]               # scratch: from the yaml (or weights) | base: from the promoted detector
+    base: DetectorBaseParams
+
+    @model_validator(mode="after")
+    def _one_start(self) -> DetectorParams:
+        if self.init == "base" and self.base.md5 is None:
+            raise FieldError("base.md5", "must name the promoted detector with init base (`assemmate promote "
+                                         "detector` prints it), got null")
+        if self.init == "base" and self.weights is not None:
+            raise FieldError("weights", f"must be null with init base (one starting point), got {self.weights!r}")
+        return self

@@ -1,10 +1,11 @@
 """Stage ``detector``: YOLO11 segmentation trained on the scenes' YOLO dataset, offline.
 
 ``train_detector`` runs ultralytics' own trainer from the architecture yaml (or fine-tunes
-a local checkpoint); the result is stored as ``weights.safetensors`` (the state dict) plus
-``detector.json`` (architecture, class names, image size), and :class:`Detector` rebuilds
-the network from the yaml and loads that state dict, so using the trained detector never
-unpickles a file. ``evaluate_detector`` scores box and mask mAP on a split, per class.
+a local checkpoint, or starts from a promoted detector: ``detector_base``); the result is
+stored as ``weights.safetensors`` (the state dict) plus ``detector.json`` (architecture,
+class names, image size), and :class:`Detector` rebuilds the network from the yaml and
+loads that state dict, so using the trained detector never unpickles a file.
+``evaluate_detector`` scores box and mask mAP on a split, per class.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 from pipeline.errors import AssemMateError
 from pipeline.params.vision import DetectorParams
 from pipeline.progress import Progress
+from pipeline.vision.detector_base import from_base_trainer, load_detector_base
 from pipeline.vision.offline import load_weights, offline_ultralytics
 
 WEIGHTS_FILE = "weights.safetensors"
@@ -108,8 +110,10 @@ def keep_torch_threads(model: Any) -> None:
 
 def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path,
                    log: Callable[[str], None] = lambda s: None) -> dict:
-    """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best"}`` where
-    ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val).
+    """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best", "init"}`` where
+    ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val) and
+    ``init`` where training started (``detector.init``: the base's md5 and what carried over,
+    :mod:`pipeline.vision.detector_base`).
     ``log`` gets the training's progress (:class:`TrainingProgress`)."""
     offline_ultralytics()
     from ultralytics import YOLO
@@ -117,8 +121,13 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
     if run_dir.exists():
         shutil.rmtree(run_dir)
     extra: dict[str, Any] = {}
+    init: dict[str, Any] = {"from": "scratch"}
     if params.weights:
         extra["pretrained"] = str(load_weights(params.weights))
+    if params.init == "base":
+        base = load_detector_base(params.base.path, params.base.md5, params.model)
+        init = {"from": "base", "base": params.base.path, "base_md5": base.md5}
+        extra["trainer"] = from_base_trainer(base, _names(data_yaml), init)
     data_yaml = scratch_dataset(data_yaml, run_dir.with_name(run_dir.name + "_dataset"))
     model = YOLO(params.model, task="segment")
     progress = TrainingProgress(log, params.epochs)
@@ -136,7 +145,12 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
     best = run_dir / "weights" / "best.pt"
     if not best.is_file():
         raise DetectorError(f"{run_dir}: training wrote no best.pt")
-    return {"seconds": round(time.perf_counter() - start, 1), "epochs": params.epochs, "best": str(best)}
+    if init["from"] == "base":
+        log(f"started from the base {params.base.path} (md5 {init['base_md5']}): {init['copied']} tensors copied, "
+            f"{init['by_class']} by class name ({init['classes_carried']} classes carried over), "
+            f"{init['fresh']} fresh")
+    return {"seconds": round(time.perf_counter() - start, 1), "epochs": params.epochs, "best": str(best),
+            "init": init}
 
 
 def export_detector(checkpoint: Path, params: DetectorParams, data_yaml: Path, out: Path) -> None:

@@ -41,7 +41,7 @@ def detector_flow(data_yaml: str, params: DetectorParams, seed: int, run_dir: st
     test = scores.get("test", scores["val"])
     metrics = {
         "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs, "device": params.device,
-        "images": images, "train_seconds": trained["seconds"],
+        "images": images, "train_seconds": trained["seconds"], "init": trained["init"],
         "box_map50": test["box_map50"], "box_map50_95": test["box_map50_95"],
         "mask_map50": test["mask_map50"], "mask_map50_95": test["mask_map50_95"],
         "scored_split": test["split"], "splits": scores,

@@ -10,7 +10,7 @@ import torch
 from safetensors.torch import load_file
 
 from pipeline.alignment import flows
-from pipeline.alignment.base import directory_md5, fine_tuning_records, graph_fingerprint, promote
+from pipeline.alignment.base import fine_tuning_records, graph_fingerprint, promote
 from pipeline.alignment.checkpoint import save_qa_model
 from pipeline.alignment.flows import BaseStart, fit_qa_model
 from pipeline.cli import main
@@ -19,6 +19,7 @@ from pipeline.encoders.vocabulary import Dictionary
 from pipeline.errors import ConfigError
 from pipeline.graphs.document import parse_bytes
 from pipeline.graphs.store import write_graphs
+from pipeline.io import directory_md5
 from pipeline.params import load_params
 from pipeline.qa.synthesis import sample_graph_questions
 from pipeline.qa.templates import TEMPLATES, template_ids

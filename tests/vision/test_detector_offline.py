@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.params.vision import DetectorParams
+from pipeline.params.vision import DetectorBaseParams, DetectorParams
 from pipeline.vision.detector import (
     Detector,
     evaluate_detector,
@@ -55,7 +55,8 @@ def _synthetic_dataset(root, images_per_split: int = 6):
 def _params(weights):
     return DetectorParams(model="yolo11n-seg.yaml", weights=weights, epochs=1, imgsz=64, batch=4, nominal_batch=4,
                           warmup_epochs=0.0, workers=0, patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0,
-                          close_mosaic=0, device="cpu")
+                          close_mosaic=0, device="cpu", init="scratch",
+                          base=DetectorBaseParams(path="models/base/detector", md5=None))
 
 
 def _loopback(host: str) -> bool:
