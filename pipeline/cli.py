@@ -5,6 +5,7 @@
   assemmate ask --graph G ...    answer questions about an assembly graph with the trained model
   assemmate handwritten FILE     (re-)answer the hand-written test set from the graphs
   assemmate promote [detector]   make the trained QA model (or detector) the base `init: base` fine-tunes
+  assemmate plots [REV...] -o D  dvc.yaml's plots as PNG files, offline (revisions: `dvc plots diff`)
 """
 
 from __future__ import annotations
@@ -174,6 +175,16 @@ def cmd_promote(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plots(args: argparse.Namespace) -> int:
+    from pipeline.reporting.dvc_plots import render_dvc_plots
+
+    rendered = render_dvc_plots(args.out, revisions=args.revisions or None)
+    for plot in rendered:
+        print(f"{plot.source} -> {plot.image}")
+    print(f"{len(rendered)} plots -> {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="assemmate", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -232,6 +243,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", default=None, metavar="DIR", help="where the base goes (default: its base.path)")
     p.add_argument("--no-dvc", action="store_true", help="copy only; do not run `dvc add`")
     p.set_defaults(func=cmd_promote)
+
+    p = sub.add_parser("plots", help="render dvc.yaml's plots (or several revisions' overlaid) to PNG, offline",
+                       description="`dvc plots show` (no revision) or `dvc plots diff REV...` (each revision's curve "
+                                   "overlaid; experiment names work, `workspace` is the working tree) rendered to PNG "
+                                   "files with vl-convert: no browser, no network (DVC's HTML loads Vega from a CDN).")
+    p.add_argument("revisions", nargs="*", metavar="REV", help="git revisions or experiment names to compare")
+    p.add_argument("-o", "--out", required=True, metavar="DIR", help="where the PNG files go")
+    p.set_defaults(func=cmd_plots)
     return parser
 
 
