@@ -14,10 +14,12 @@ starting one each.
 
 The scenarios: the data stages reproduce the committed dvc.lock and a second `dvc repro` does
 nothing; a bad document fails with a located message and no partial output; an experiment
-sweep with its diffs; the whole tiny pipeline (QA, `assemmate ask`, the comparison, vision,
-grasping, the report page, then a DVC remote that restores the run into a fresh clone); adding
-a product (docs/add-a-product.md). Data-parallel align (torchrun) and the Dask task runner are
-the sim tier's (tests/distributed/, tests/alignment/test_training_data_parallel.py).
+sweep queued and run by DVC's queue, with its table, diffs and plots; the whole tiny pipeline
+(QA, `assemmate ask`, the comparison, vision, grasping, the report page, then a DVC remote with
+the run-cache that restores the run into a fresh clone without recomputing); adding a product
+and fine-tuning the promoted base on it (docs/add-a-product.md). Data-parallel align
+(torchrun) and the Dask task runner are the sim tier's (tests/distributed/,
+tests/alignment/test_training_data_parallel.py).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from pipeline.io import directory_md5
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.e2e
@@ -206,20 +209,38 @@ def test_bad_document_fails_without_partial_output(clone):
     assert (clone / "data" / "graphs" / "CV01S.json").read_bytes() == before
 
 
-def test_experiment_sweep_then_show_and_diff(clone):
-    """`dvc exp run -S` twice (a sweep of qa.train_pairs), `dvc exp show`, then the metrics
-    and params of the two experiments side by side."""
+def test_queued_experiment_sweep_then_show_and_diff(clone, tmp_path):
+    """A sweep of qa.train_pairs as a team runs one: two experiments queued (`dvc exp run
+    --queue`), run by DVC's queue workers in temporary copies (`--run-all -j 1`), then `dvc exp
+    show --md`, the metrics and params of the two side by side, and `assemmate plots` rendering
+    `dvc plots diff` of them to PNG offline."""
     for pairs in (300, 400):
-        run(["dvc", "exp", "run", "-n", f"pairs-{pairs}", "-S", f"qa.train_pairs={pairs}", "qa"], clone)
-    shown = run(["dvc", "exp", "show", "--json"], clone).stdout
-    assert "pairs-300" in shown and "pairs-400" in shown
+        run(["dvc", "exp", "run", "--queue", "-n", f"pairs-{pairs}", "-S", f"qa.train_pairs={pairs}", "qa"], clone)
+    assert run(["dvc", "queue", "status"], clone).stdout.count("Queued") == 2
+    run(["dvc", "exp", "run", "--run-all", "-j", "1"], clone)
+    status = run(["dvc", "queue", "status"], clone).stdout
+    assert status.count("Success") == 2 and "Failed" not in status, status
+    shown = run(["dvc", "exp", "show", "--md", "--only-changed"], clone).stdout
+    rows = [line for line in shown.splitlines() if line.startswith("|")]
+    assert any("pairs-300" in r for r in rows) and any("pairs-400" in r for r in rows), shown
+    assert "qa.train_pairs" in rows[0]                     # the swept param is a column of the table
     metrics = json.loads(run(["dvc", "metrics", "diff", "pairs-300", "pairs-400", "--json"], clone).stdout)
     assert metrics["reports/qa.json"]["pairs.train"] == {"old": 300, "new": 400, "diff": 100}
     params = json.loads(run(["dvc", "params", "diff", "pairs-300", "pairs-400", "--json"], clone).stdout)
     changed = params["params.yaml"]["qa.train_pairs"]
     assert (changed["old"], changed["new"]) == (300, 400)
     assert set(params["params.yaml"]) == {"qa.train_pairs"}
-    assert "changed" not in run(["dvc", "status", "qa"], clone).stdout    # the workspace holds pairs-400
+    plots = tmp_path / "plots"
+    printed = run([ASSEMMATE, "plots", "pairs-300", "pairs-400", "-o", str(plots)], clone).stdout
+    assert "reports/align_curve.csv -> " in printed and png(plots / "align_curve.png")
+    # the queued runs leave the workspace as it was; one is kept as a branch (`dvc exp branch`)
+    committed = yaml.safe_load((clone / "params.yaml").read_text())["qa"]["train_pairs"]
+    assert committed not in (300, 400) and not (clone / "data" / "qa").exists()
+    run(["dvc", "exp", "branch", "pairs-400", "more-pairs"], clone)
+    kept = yaml.safe_load(run(["git", "show", "more-pairs:params.yaml"], clone).stdout)
+    assert kept["qa"]["train_pairs"] == 400
+    lock = yaml.safe_load(run(["git", "show", "more-pairs:dvc.lock"], clone).stdout)
+    assert lock["stages"]["qa"]["params"]["params.yaml"]["qa"]["train_pairs"] == 400    # the run's lock with it
 
 
 # -- the whole pipeline at the tiny profile -------------------------------------------------
@@ -330,17 +351,24 @@ def check_report(root: Path) -> None:
 
 
 def check_remote_round_trip(clone: Path, tmp_path: Path) -> None:
-    """`dvc push` to a local remote, commit the lock, `git clone` + `dvc pull` elsewhere (a
-    cache of its own): models, predictions and reports come back byte for byte and nothing
-    needs a rerun."""
+    """`dvc push --run-cache` to a local remote and commit the lock; then in a clean clone
+    (a cache of its own) `dvc repro --pull --allow-missing` recomputes no stage, and `dvc
+    pull` brings models, predictions and reports back byte for byte with nothing to rerun."""
     remote = tmp_path / "remote"
     run(["dvc", "remote", "add", "--local", "--default", "storage", str(remote)], clone)
-    run(["dvc", "push"], clone)
+    run(["dvc", "push", "--run-cache"], clone)
+    assert list((remote / "runs").rglob("*")), "the run-cache went to the remote"
     run(["git", "add", "-A"], clone)
     run(["git", "commit", "-qm", "the run"], clone)
     fresh = tmp_path / "fresh"
     run(["git", "clone", "-q", str(clone), str(fresh)], tmp_path)
-    run(["dvc", "remote", "add", "--local", "--default", "storage", str(remote)], fresh)
+    run(["dvc", "remote", "add", "--local", "--default", "storage", str(tmp_path / "nowhere")], fresh)
+    unreachable = run(["dvc", "pull"], fresh, check=False)       # DVC's own error, nothing fetched
+    assert unreachable.returncode != 0 and "failed to pull data" in unreachable.stderr, unreachable.stderr
+    assert "Traceback" not in unreachable.stderr and not (fresh / "models" / "qa").exists()
+    run(["dvc", "remote", "modify", "--local", "storage", "url", str(remote)], fresh)
+    again = run(["dvc", "repro", "--pull", "--allow-missing"], fresh)
+    assert "Running stage" not in again.stdout, again.stdout
     run(["dvc", "pull"], fresh)
     for rel in ("models/qa", "models/detector", "models/graph_encoder", "reports/predictions", "reports/grasp",
                 "data/scenes"):
@@ -385,11 +413,18 @@ def test_tiny_profile_runs_every_stage_then_a_remote_restores_it(clone, tmp_path
     check_remote_round_trip(clone, tmp_path)
 
 
-def test_add_a_product_then_retrain_and_ask(clone):
-    """docs/add-a-product.md on a tiny run: the new sheet validates, becomes a training graph
-    with subgraphs and QA pairs, DVC marks the models for retraining, and the trained model
-    already answers about the new graph with its entities."""
+def test_add_a_product_then_fine_tune_the_promoted_base_and_ask(clone):
+    """docs/add-a-product.md on a tiny run: the trained model is promoted as the base (`dvc
+    add`ed); the new sheet validates and becomes a training graph with subgraphs and QA pairs,
+    DVC marks the models for retraining, the base already answers about the new graph with its
+    entities, and `align.init: base` fine-tunes it on the new product's pairs plus replay. A
+    base built with other params is refused in one line."""
     repro_tiny(clone, "align")
+    promoted = run([ASSEMMATE, "promote"], clone).stdout
+    md5 = re.search(r"align\.base\.md5: ([0-9a-f]{32})", promoted).group(1)
+    assert (clone / "models" / "base" / "qa.dvc").is_file()
+    assert directory_md5(clone / "models" / "base" / "qa") == md5
+    assert "models/base/qa.dvc" in run(["git", "status", "--porcelain", "--untracked-files=all"], clone).stdout
     doc = clone / "data" / "documents" / "CVK08S.md"
     shutil.copyfile(clone / "docs" / "examples" / "CVK08S.md", doc)
     assert "ok (CVK08S:" in run([ASSEMMATE, "validate", str(doc)], clone).stdout
@@ -403,7 +438,29 @@ def test_add_a_product_then_retrain_and_ask(clone):
     status = run(["dvc", "status", "align"], clone).stdout
     assert "modified:" in status and "data/qa/train.json" in status      # retrain: `dvc repro`
     graph = clone / "data" / "graphs" / "CVK08S.json"
+    entities = {e for t in json.loads(graph.read_text())["triples"] for e in (t[0], t[2])}
     answer = run([ASSEMMATE, "ask", "--graph", str(graph), "What tool is used in step 3 of the CVK08S?"],
                  clone).stdout.strip()
-    entities = {e for t in json.loads(graph.read_text())["triples"] for e in (t[0], t[2])}
+    assert not answer or set(answer.split(", ")) <= entities
+    # a base built otherwise: one line naming what differs, no model left behind
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    wrong = run(["dvc", "exp", "run", "-S", "align.init=base", "-S", f"align.base.md5={md5}", "-S",
+                 "align.gcn.embed_dim=8", "align"], clone, check=False)
+    assert wrong.returncode != 0
+    output = wrong.stdout + wrong.stderr
+    assert re.search(r"models/base/qa: the base was built with model\.\w+ .*align\.init: scratch", output), output
+    assert "Traceback" not in output and not (clone / "models" / "qa").exists()
+    run(["git", "checkout", "--", "params.yaml"], clone)
+    params["align"]["init"], params["align"]["base"]["md5"] = "base", md5
+    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    run(["dvc", "repro", "align"], clone)
+    align = json.loads((clone / "reports" / "align.json").read_text())
+    init = align["init"]
+    assert init["from"] == "base" and init["base_md5"] == md5 and init["changed_products"] == ["CVK08S"]
+    assert init["new_pairs"] == sum(r["product"] == "CVK08S" for r in train) > 0
+    assert init["replayed_pairs"] == min(init["new_pairs"], len(train) - init["new_pairs"])
+    config = json.loads((clone / "models" / "qa" / "config.json").read_text())
+    assert "CVK08S" in config["trained_products"] and config["init"] == init
+    answer = run([ASSEMMATE, "ask", "--graph", str(graph), "What tool is used in step 3 of the CVK08S?"],
+                 clone).stdout.strip()
     assert not answer or set(answer.split(", ")) <= entities
