@@ -152,7 +152,8 @@ align:                       # graph QA: projectors (+ anchored GCN, pointer) ar
                              # | no_entity (no entity tokens in the context; the pointer still ranks them)
   init: scratch              # scratch: a fresh model | base: fine-tune the promoted base (align.base.path) on the
                              # pairs of products new or changed since it was trained + a replay sample of the others
-                             # (docs/add-a-product.md; the comparison's runs always start from scratch)
+                             # (docs/add-a-product.md; the comparison's runs always start from scratch). Both read
+                             # the first align.train_pairs pairs: a product beyond them is one the model never saw
   base:                      # init base only
     path: models/base/qa     # the promoted base (`assemmate promote`: a copy of models/qa, tracked by `dvc add` in
                              # models/base/qa.dvc); not a DVC dependency, so that a clone without it runs from scratch

@@ -7,6 +7,9 @@
 # A PREFECT_API_URL already set (a server of your own) is used as it is.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# in a log (CI, nohup) no carriage-return progress bars: transformers' and huggingface_hub's
+# tqdm bars ("Loading weights") obey this; the stages' own progress is whole lines anyway
+[ -t 1 ] || export HF_HUB_DISABLE_PROGRESS_BARS=1
 if [ -n "${PREFECT_API_URL:-}" ]; then
   exec "$@"
 fi

@@ -352,8 +352,9 @@ def check_report(root: Path) -> None:
 
 def check_remote_round_trip(clone: Path, tmp_path: Path) -> None:
     """`dvc push --run-cache` to a local remote and commit the lock; then in a clean clone
-    (a cache of its own) `dvc repro --pull --allow-missing` recomputes no stage, and `dvc
-    pull` brings models, predictions and reports back byte for byte with nothing to rerun."""
+    (a cache of its own) an unreachable remote fails with DVC's own error, and with the
+    team's remote `dvc repro --pull` recomputes no stage: models, predictions and reports come
+    back byte for byte with nothing to rerun."""
     remote = tmp_path / "remote"
     run(["dvc", "remote", "add", "--local", "--default", "storage", str(remote)], clone)
     run(["dvc", "push", "--run-cache"], clone)
@@ -367,9 +368,10 @@ def check_remote_round_trip(clone: Path, tmp_path: Path) -> None:
     assert unreachable.returncode != 0 and "failed to pull data" in unreachable.stderr, unreachable.stderr
     assert "Traceback" not in unreachable.stderr and not (fresh / "models" / "qa").exists()
     run(["dvc", "remote", "modify", "--local", "storage", "url", str(remote)], fresh)
-    again = run(["dvc", "repro", "--pull", "--allow-missing"], fresh)
+    # each stage's missing data pulled (from the run-cache and the outputs' cache), none recomputed
+    again = run(["dvc", "repro", "--pull"], fresh)
     assert "Running stage" not in again.stdout, again.stdout
-    run(["dvc", "pull"], fresh)
+    run(["dvc", "pull"], fresh)      # anything no stage needed to check (nothing, when repro --pull went first)
     for rel in ("models/qa", "models/detector", "models/graph_encoder", "reports/predictions", "reports/grasp",
                 "data/scenes"):
         files = sorted(p.relative_to(clone) for p in (clone / rel).rglob("*") if p.is_file())
@@ -420,6 +422,12 @@ def test_add_a_product_then_fine_tune_the_promoted_base_and_ask(clone):
     entities, and `align.init: base` fine-tunes it on the new product's pairs plus replay. A
     base built with other params is refused in one line."""
     repro_tiny(clone, "align")
+    # the base trains on every pair of the tiny profile (align.train_pairs: the first N pairs of
+    # train.json, grouped by product, would leave products unseen and so "changed" later)
+    params = yaml.safe_load((clone / "params.yaml").read_text())
+    params["align"]["train_pairs"] = None
+    (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    run(["dvc", "repro", "align"], clone)
     promoted = run([ASSEMMATE, "promote"], clone).stdout
     md5 = re.search(r"align\.base\.md5: ([0-9a-f]{32})", promoted).group(1)
     assert (clone / "models" / "base" / "qa.dvc").is_file()
@@ -444,14 +452,14 @@ def test_add_a_product_then_fine_tune_the_promoted_base_and_ask(clone):
     assert not answer or set(answer.split(", ")) <= entities
     # a base built otherwise: one line naming what differs, no model left behind
     params = yaml.safe_load((clone / "params.yaml").read_text())
-    wrong = run(["dvc", "exp", "run", "-S", "align.init=base", "-S", f"align.base.md5={md5}", "-S",
-                 "align.gcn.embed_dim=8", "align"], clone, check=False)
+    params["align"]["init"], params["align"]["base"]["md5"] = "base", md5
+    other = {**params, "align": {**params["align"], "gcn": {**params["align"]["gcn"], "embed_dim": 8}}}
+    (clone / "params.yaml").write_text(yaml.safe_dump(other, sort_keys=False))
+    wrong = run(["dvc", "repro", "align"], clone, check=False)
     assert wrong.returncode != 0
     output = wrong.stdout + wrong.stderr
     assert re.search(r"models/base/qa: the base was built with model\.\w+ .*align\.init: scratch", output), output
     assert "Traceback" not in output and not (clone / "models" / "qa").exists()
-    run(["git", "checkout", "--", "params.yaml"], clone)
-    params["align"]["init"], params["align"]["base"]["md5"] = "base", md5
     (clone / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     run(["dvc", "repro", "align"], clone)
     align = json.loads((clone / "reports" / "align.json").read_text())
