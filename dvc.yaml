@@ -584,6 +584,58 @@ stages:
       - ${paths.baselines}/keyword_rule.json:
           cache: false
 
+  zero_shot:     # the paper's frozen Text Triple baseline on a real pretrained LM (SmolLM2-135M-Instruct)
+    cmd: python stages/zero_shot.py
+    deps:
+      - stages/zero_shot.py
+      - pipeline/__init__.py
+      - pipeline/alignment
+      - pipeline/baselines
+      - pipeline/distributed
+      - pipeline/encoders/__init__.py
+      - pipeline/encoders/checkpoint.py
+      - pipeline/encoders/choices.py
+      - pipeline/encoders/compgcn.py
+      - pipeline/encoders/link_prediction.py
+      - pipeline/encoders/store.py
+      - pipeline/encoders/text.py
+      - pipeline/encoders/tokens.py
+      - pipeline/encoders/vocabulary.py
+      - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
+      - pipeline/graphs/store.py
+      - pipeline/grasping/__init__.py
+      - pipeline/grasping/choices.py
+      - pipeline/io.py
+      - pipeline/metrics.py
+      - pipeline/orchestration.py
+      - pipeline/params
+      - pipeline/progress.py
+      - pipeline/qa/__init__.py
+      - pipeline/qa/facts.py
+      - pipeline/qa/mentions.py
+      - pipeline/qa/sampling.py
+      - pipeline/reproducibility.py
+      - ${paths.qa}/test.json
+      - ${paths.qa}/random.json
+      - ${paths.graphs}
+      - ${paths.subgraphs}
+      - ${paths.random_graphs}
+    params:                 # of align only what a frozen text baseline reads (the rest is overridden or unused)
+      - seed
+      - align.fuzzy_cutoff
+      - align.device
+      - comparison.retrieval_tokens
+      - comparison.zero_shot
+      - scoring
+    outs:
+      - ${paths.zero_shot}
+    metrics:
+      - ${paths.zero_shot_report}:
+          cache: false
+
   compare:
     cmd: python stages/compare.py
     deps:
@@ -641,6 +693,7 @@ stages:
       - ${paths.baselines}                # every baseline@*, ablate@* and keyword_rule output
       - ${paths.ablations}
       - ${paths.efficiency}
+      - ${paths.zero_shot_report}
     params:
       - seed
       - align.backbone
@@ -653,6 +706,7 @@ stages:
       - comparison.ablations
       - comparison.train_pairs
       - comparison.efficiency
+      - comparison.zero_shot
     outs:
       - ${paths.comparison_markdown}:
           cache: false

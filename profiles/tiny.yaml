@@ -25,6 +25,10 @@ comparison.test_questions: 8
 comparison.random_questions: 8
 comparison.retrieval_tokens: 128
 comparison.baselines: [text_triple, text_triple_lora, document, document_lora]
+# the zero-shot row on the packaged SmolLM2 (~30 s to load) answers three questions
+comparison.zero_shot.test_questions: 2
+comparison.zero_shot.random_questions: 1
+comparison.zero_shot.max_answer_tokens: 8
 # half of the 240 held-out questions timed at batch 1 (evenly spread), so the comparison's
 # 8-question sample holds timed ones for its latency plot
 scoring.timed_questions: 120

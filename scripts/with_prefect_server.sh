@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 # in a log (CI, nohup) no carriage-return progress bars: transformers' and huggingface_hub's
 # tqdm bars ("Loading weights") obey this; the stages' own progress is whole lines anyway
-[ -t 1 ] || export HF_HUB_DISABLE_PROGRESS_BARS=1
+[ -t 1 ] || export HF_HUB_DISABLE_PROGRESS_BARS=1 TQDM_DISABLE=1   # no carriage-return bars in a log (tqdm: the GGUF loader)
 if [ -n "${PREFECT_API_URL:-}" ]; then
   exec "$@"
 fi

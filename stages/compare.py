@@ -1,5 +1,5 @@
 """DVC stage `compare`: the paper's comparison from the align/evaluate, baseline@*, ablate@*,
-efficiency@* and keyword_rule outputs -> reports/comparison.md, reports/comparison.json and the PNG plots
+efficiency@*, zero_shot and keyword_rule outputs -> reports/comparison.md, reports/comparison.json and the PNG plots
 in reports/comparison/plots/."""
 
 import json
@@ -64,7 +64,8 @@ def main() -> None:
                   # the lock as the stages before this one left it (compare's own entry follows)
                   "dvc_lock_md5": file_md5("dvc.lock"), "sample": "; ".join(sample), "seed": params.seed}
     report = build_comparison(ours, {"pairs": align_report["train_pairs"], "epochs": params.align.epochs},
-                              baselines, ablations, provenance, rule, whole, efficiency_curve(e.baseline, points))
+                              baselines, ablations, provenance, rule, whole, efficiency_curve(e.baseline, points),
+                              read_json(paths.zero_shot_report))
     plots = {name: f"{paths.comparison_plots}/{name}.png" for name in PLOTS}
     score_bars(report["methods"], plots["scores"])
     latency_vs_context(report["methods"], plots["latency"])

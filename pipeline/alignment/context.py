@@ -6,7 +6,9 @@ The prompt of DESIGN.md ("Method details"), one soft token per graph token::
     graph information above, answer the question # Question {question} [suffix]
 
 ``prefix``/``suffix`` are the backbone's own special tokens (``[CLS]``/``[SEP]`` for a BERT
-encoder, ``<s>`` for a LLaMA). The in-context length is every position the backbone reads:
+encoder, ``<s>`` for a LLaMA), or for a frozen instruct model reading text (the baselines)
+the turn markers of its chat template around the prompt (:meth:`PromptLayout.chat_turn`).
+The in-context length is every position the backbone reads:
 ``len(prefix) + 2 + m + len(text) + len(suffix)`` (a graph token counts 1).
 
 A whole product graph has 150-300 entities and relations, more than a 125-token context
@@ -79,6 +81,21 @@ class PromptLayout:
             bos = tokenizer.bos_token_id
             return cls(() if bos is None else (bos,), ())
         return cls((tokenizer.cls_token_id,), (tokenizer.sep_token_id,))
+
+    @classmethod
+    def chat_turn(cls, tokenizer) -> "PromptLayout":
+        """The prompt as the one user turn of ``tokenizer``'s chat template, the answer as the
+        assistant's (SmolLM2-Instruct: ``<|im_start|>system ... <|im_end|> <|im_start|>user\n``
+        before, ``<|im_end|>\n<|im_start|>assistant\n`` after): how an instruct model is
+        prompted. A tokenizer without a chat template gets :meth:`for_tokenizer`'s causal layout."""
+        if not getattr(tokenizer, "chat_template", None):
+            return cls.for_tokenizer(tokenizer, causal=True)
+        marker = "\x00"          # a character no template writes: the prompt's place in the turn
+        text = tokenizer.apply_chat_template([{"role": "user", "content": marker}], tokenize=False,
+                                             add_generation_prompt=True)
+        before, after = text.split(marker)
+        ids = lambda part: tuple(tokenizer(part, add_special_tokens=False)["input_ids"])  # noqa: E731
+        return cls(ids(before), ids(after))
 
     def text_ids(self, tokenizer, question: str) -> list[int]:
         """Ids of the task text and the question (no special tokens)."""

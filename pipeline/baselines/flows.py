@@ -14,6 +14,7 @@ from pipeline.baselines.data import TextInputs, TextQAEngine
 from pipeline.baselines.keyword_rule import KeywordRule
 from pipeline.baselines.model import TextModelConfig, TextQAModel
 from pipeline.errors import ConfigError
+from pipeline.io import atomic_directory, atomic_write_json, dumps_json
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.align import AlignParams, ComparisonParams
 from pipeline.params.scoring import ScoringParams
@@ -25,7 +26,7 @@ from pipeline.reproducibility import seed_torch
 class BaselineResult:
     config: TextModelConfig
     curve: list[EpochStats]               # empty when nothing is trainable
-    train_pairs: int                      # grounded training pairs
+    train_pairs: int                      # grounded training pairs (0 when nothing is trainable)
     trained_on: int                       # of them, with every answer entity mentioned in the prompt
     trainable_parameters: int
     window: int                           # the backbone's context window
@@ -62,14 +63,14 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
     window = context_window(model)
     inputs = TextInputs(model.backbone.tokenizer, model.layout, config.source, comparison.retrieval_tokens, window,
                         align.fuzzy_cutoff, read_documents(documents_dir) if config.source == "document" else None)
-    records = read_records(train_path)          # the comparison's training pairs (stage comparison_train)
-    grounded = ground(inputs, records, graphs)
-    examples = [e for e in grounded if e.targets is not None]
     trainable = model.trainable_count()
-    logger.info("%s (%s decoder): %d pairs, %d with every answer entity in the prompt, %d trainable parameters",
-                method, config.decoder, len(grounded), len(examples), trainable)
     curve: list[EpochStats] = []
+    grounded, examples = [], []
     if trainable:
+        grounded = ground(inputs, read_records(train_path), graphs)    # the comparison's pairs (comparison_train)
+        examples = [e for e in grounded if e.targets is not None]
+        logger.info("%s (%s decoder): %d pairs, %d with every answer entity in the prompt, %d trainable parameters",
+                    method, config.decoder, len(grounded), len(examples), trainable)
         settings = TrainSettings.from_params(align, epochs=comparison.epochs, seed=seed)
         curve = train(model, examples, inputs, graphs, settings, log=logger.info, label=method)
     else:
@@ -91,6 +92,24 @@ def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_
         out.predictions[name], out.metrics[name] = predictions, metrics
     out.seconds = time.perf_counter() - start
     return out
+
+
+def write_baseline(result: BaselineResult, epochs: int, predictions_dir: str | Path, report_path: str | Path,
+                   header: dict) -> None:
+    """``predictions_dir/{set}.json`` (all or nothing) and ``report_path``: ``header``, then the
+    training (``epochs`` of it, 0 when nothing was trained), its cost and each set's metrics
+    (what ``compare`` reads of a baseline)."""
+    with atomic_directory(predictions_dir) as tmp:
+        for name, predictions in result.predictions.items():
+            (tmp / f"{name}.json").write_text(dumps_json(predictions), encoding="utf-8")
+    last = result.curve[-1] if result.curve else None
+    atomic_write_json(report_path, {
+        **header, "source": result.config.source, "lora": result.config.lora, "decoder": result.config.decoder,
+        "context_window": result.window, "train_pairs": result.train_pairs, "trained_on": result.trained_on,
+        "epochs": epochs if last else 0, "trainable_parameters": result.trainable_parameters,
+        "final_loss": round(last.loss, 5) if last else None, "seconds": round(result.seconds, 1),
+        **result.metrics, "not_scored": result.skipped,
+    })
 
 
 @stage_flow("keyword_rule")

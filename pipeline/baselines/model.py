@@ -1,7 +1,9 @@
 """The text-knowledge baselines' model: the same frozen backbone reading knowledge as text.
 
 For one question with prompt ids x (``[prefix] Knowledge/Document ... # Task ... # Question
-q [suffix]``, :mod:`pipeline.baselines.prompts`) and the entities its knowledge mentions:
+q [suffix]``, :mod:`pipeline.baselines.prompts`; a causal backbone with a chat template reads
+it as a user turn, :meth:`~pipeline.alignment.context.PromptLayout.chat_turn`) and the
+entities its knowledge mentions:
 
     h = Backbone(embed(x))                                            [L, H]  (frozen, or + LoRA)
     pointer   key(e) = mean over e's mention tokens of (h + embed(x)),
@@ -109,7 +111,9 @@ class TextQAModel(nn.Module):
             add_lora(backbone, config.lora_r, config.lora_alpha, config.lora_targets)
         self.pointer = (PointerDecoder(backbone.hidden_size, config.max_answer_entities)
                         if config.decoder == "pointer" else None)
-        self.layout = PromptLayout.for_tokenizer(backbone.tokenizer, backbone.kind == "causal")
+        # a causal backbone reads the prompt as a user turn of its chat template, if it has one
+        self.layout = (PromptLayout.chat_turn(backbone.tokenizer) if backbone.kind == "causal"
+                       else PromptLayout.for_tokenizer(backbone.tokenizer, causal=False))
 
     @property
     def device(self) -> torch.device:

@@ -62,6 +62,8 @@ class PathsParams(Section):
     baselines: RepoPath              # METHOD.json and METHOD/ (predictions) a baseline
     ablations: RepoPath              # NAME.json and NAME/ (predictions) an ablation
     efficiency: RepoPath             # NAME.json a sample-efficiency point (ours and the baseline)
+    zero_shot: RepoPath              # the zero-shot row's predictions ({test,random}.json)
+    zero_shot_report: RepoPath       # its metrics
     comparison_markdown: RepoPath
     comparison_report: RepoPath
     comparison_plots: RepoPath       # scores.png, latency.png, efficiency.png

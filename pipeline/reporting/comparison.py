@@ -10,6 +10,10 @@ Rows of the main table (held-out products, the comparison sample of questions):
     ours                 the `align` model (align.train_pairs x align.epochs)
     ours_budget          the same model trained on the baselines' budget (ablation `full`)
     text_triple ...      the text baselines (comparison.train_pairs x comparison.epochs)
+    text_triple_zero_shot  the frozen Text Triple prompt on a real pretrained LM (stage
+                         zero_shot, SmolLM2-135M-Instruct), nothing trained, on a smaller
+                         seeded sample (comparison.zero_shot); not counted as the best text
+                         baseline, whose margin is on the whole sample
     keyword_rule         no training: keywords pick the fact category, the graph answers
                          (pipeline/baselines/keyword_rule.py); also scored on every question
                          of each set beside ours (``against_rule``)
@@ -30,6 +34,7 @@ METHOD_LABELS = {
     "ours": "AssemMate (ours)", "ours_budget": "AssemMate (ours), baselines' budget",
     "text_triple": "Text Triple", "text_triple_lora": "Text Triple + LoRA",
     "document": "Document", "document_lora": "Document + LoRA", "keyword_rule": "Keyword rule (no training)",
+    "text_triple_zero_shot": "Text Triple, zero-shot on a pretrained LM",
 }
 SET_LABELS = {"test": "held-out products", "random": "random graphs", "handwritten": "hand-written"}
 ABLATION_LABELS = {"full": "full model", "no_gcn": "w/o GCN", "no_relation": "w/o relation",
@@ -49,6 +54,7 @@ PAPER: dict[str, dict[str, float | None]] = {
     "document_lora": {"context_tokens": 764, "seconds_per_question": 0.83, "accuracy": 75.8, "nlcs": 53.6,
                       "wjaccard": 53.8},
 }
+PAPER["text_triple_zero_shot"] = PAPER["text_triple"]     # the paper's Text Triple row is a frozen LLaMA
 PAPER_ABLATIONS: dict[str, dict[str, float | None]] = {
     "full": PAPER["ours"],
     "paper_mode": PAPER["ours"],
@@ -90,7 +96,7 @@ def efficiency_curve(baseline: str, points: list[dict]) -> dict[str, Any]:
 
 def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict], ablations: dict[str, dict],
                      provenance: dict, rule: dict | None = None, whole_sets: dict | None = None,
-                     efficiency: dict | None = None) -> dict[str, Any]:
+                     efficiency: dict | None = None, zero_shot: dict | None = None) -> dict[str, Any]:
     """The report's JSON.
 
     ``ours``: set name -> metrics of the align model on the comparison sample;
@@ -98,7 +104,8 @@ def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict]
     ``baseline@*`` / ``ablate@*`` stages' JSON by method / variant name; ``rule``: set
     name -> the keyword rule's metrics on the comparison sample; ``whole_sets``: set name
     -> ``{"ours": metrics, "keyword_rule": metrics}`` on every question of the set;
-    ``efficiency``: :func:`efficiency_curve`'s output.
+    ``efficiency``: :func:`efficiency_curve`'s output; ``zero_shot``: the ``zero_shot``
+    stage's JSON.
     """
     methods: dict[str, dict] = {"ours": {"training": ours_training, "test": row(ours.get("test")),
                                          "random": row(ours.get("random"))}}
@@ -117,6 +124,13 @@ def build_comparison(ours: dict, ours_training: dict, baselines: dict[str, dict]
                              "test": row(b.get("test")), "random": row(b.get("random")),
                              "not_scored": b.get("not_scored", {})}
             random[name] = random_levels(b.get("random"))
+    if zero_shot is not None:
+        methods["text_triple_zero_shot"] = {"training": {"pairs": 0, "epochs": 0, "trainable_parameters": 0},
+                                            "backbone": zero_shot["backbone"],
+                                            "retrieval_tokens": zero_shot["retrieval_tokens"],
+                                            "context_window": zero_shot["context_window"],
+                                            "test": row(zero_shot.get("test")), "random": row(zero_shot.get("random"))}
+        random["text_triple_zero_shot"] = random_levels(zero_shot.get("random"))
     if rule is not None:
         methods["keyword_rule"] = {"training": {"pairs": 0, "epochs": 0}, "test": row(rule.get("test")),
                                    "random": row(rule.get("random"))}
@@ -179,6 +193,12 @@ def render_markdown(report: dict, plots: dict[str, str]) -> str:
     if best:
         margins = ", ".join(f"{METHOD_LABELS[k]} {v:+.1f}" for k, v in report["nlcs_margin_points"].items())
         lines += ["", f"Multi-hop nLCS over the best text baseline ({METHOD_LABELS[best]}), in points: {margins}."]
+    zero = report["methods"].get("text_triple_zero_shot")
+    if zero:
+        lines += ["", f"{METHOD_LABELS['text_triple_zero_shot']}: `{zero['backbone']}`, frozen, the retrieved "
+                  "triples and the question as one chat turn, a greedy answer constrained to the graph's entities, "
+                  f"on a smaller seeded sample ({(zero['test'] or {}).get('questions', 0)} held-out questions): "
+                  "the paper's frozen Text Triple row on a real pretrained LM (stage `zero_shot`)."]
     not_run = [METHOD_LABELS[n] for n in TEXT_BASELINES if n not in report["methods"]]
     if not_run:
         lines += ["", f"Not run in this profile (`comparison.baselines`): {', '.join(not_run)}."]

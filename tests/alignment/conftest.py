@@ -35,6 +35,22 @@ def tiny_llama_dir(tmp_path_factory):
     return path
 
 
+CHATML = ("{% for m in messages %}<|im_start|>{{ m['role'] }}\n{{ m['content'] }}<|im_end|>\n{% endfor %}"
+          "{% if add_generation_prompt %}<|im_start|>assistant\n{% endif %}")
+
+
+@pytest.fixture(scope="session")
+def tiny_chat_llama_dir(tiny_llama_dir, tmp_path_factory):
+    """The tiny Llama with a ChatML chat template on its tokenizer (an instruct model's layout)."""
+    path = tmp_path_factory.mktemp("tiny-chat-llama")
+    for f in tiny_llama_dir.iterdir():
+        (path / f.name).write_bytes(f.read_bytes())
+    tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
+    tokenizer.chat_template = CHATML
+    tokenizer.save_pretrained(path)
+    return path
+
+
 @pytest.fixture(scope="session")
 def tiny_bert_dir(tmp_path_factory):
     """A 2-layer, 32-wide BERT encoder saved locally (MiniLM's tokenizer)."""

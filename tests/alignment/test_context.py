@@ -8,7 +8,7 @@ from pipeline.alignment.context import TASK, PromptLayout, hop_distances, select
 from pipeline.alignment.data import anchor_features
 from pipeline.encoders.link_prediction import NUM_RELATIONS, RELATION_INDEX, to_graph_data
 from pipeline.encoders.vocabulary import Dictionary
-from tests.alignment.conftest import _tokenizer
+from tests.alignment.conftest import CHATML, _tokenizer
 
 
 def test_hops_over_the_undirected_graph(tiny_graph):
@@ -52,6 +52,20 @@ def test_prompt_layout_counts_every_position():
     assert layout.length(10, len(ids)) == 1 + 2 + 10 + len(ids) + 1
     assert layout.graph_budget(125, len(ids), 96) == 125 - layout.length(0, len(ids))
     assert layout.graph_budget(125, 10, 5) == 5
+
+
+def test_a_chat_turn_wraps_the_prompt_in_the_templates_own_markers():
+    tok = _tokenizer()
+    assert PromptLayout.chat_turn(tok) == PromptLayout.for_tokenizer(tok, causal=True)    # no template: bare
+    tok.chat_template = CHATML
+    layout = PromptLayout.chat_turn(tok)
+    prompt = tok(TASK + "What comes after CV01S_Step1?", add_special_tokens=False)["input_ids"]
+    wrapped = tok.decode(list(layout.prefix) + prompt + list(layout.suffix))
+    assert wrapped == tok.decode(tok.apply_chat_template(
+        [{"role": "user", "content": TASK + "What comes after CV01S_Step1?"}], add_generation_prompt=True,
+        tokenize=True, return_dict=False))
+    assert tok.decode(layout.suffix).replace(" ", "").endswith("assistant")
+    assert layout.length(0, len(prompt)) == len(layout.prefix) + 2 + len(prompt) + len(layout.suffix)
 
 
 def test_anchor_features_name_the_relation_to_each_anchor(tiny_graph):

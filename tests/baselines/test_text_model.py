@@ -140,6 +140,24 @@ def test_generate_frozen_trains_nothing_and_lora_generate_trains(tiny_llama_dir,
     assert curve[-1].loss < curve[0].loss
 
 
+def test_a_chat_model_reads_the_prompt_as_a_user_turn_and_answers_with_graph_entities(tiny_chat_llama_dir, tiny_qa,
+                                                                                      tiny_doc_text):
+    """The zero-shot row's path (stage zero_shot) on a tiny config model: frozen, generating."""
+    graph, _, _, records = tiny_qa
+    model, inputs = build("text_triple", tiny_chat_llama_dir, tiny_doc_text, decoder="generate")
+    tokenizer = model.backbone.tokenizer
+    assert model.trainable_count() == 0 and model.layout.suffix
+    e = inputs.example(graph, records[0]["input"])
+    assert tuple(e.input_ids[:len(model.layout.prefix)]) == model.layout.prefix
+    assert tuple(e.input_ids[-len(model.layout.suffix):]) == model.layout.suffix
+    assert tokenizer.decode(model.layout.prefix).replace(" ", "").endswith("user")
+    engine = TextQAEngine(model, inputs, max_answer_tokens=8)
+    for r in records[:3]:
+        answer = engine.answer(graph, r["input"])
+        assert answer.entities and set(answer.entities) <= set(e.candidates) | set(inputs.example(
+            graph, r["input"]).candidates)
+
+
 def test_random_graphs_have_no_document(tiny_bert_dir, tiny_qa, tiny_doc_text):
     graph, _, _, _ = tiny_qa
     _, inputs = build("document", tiny_bert_dir, tiny_doc_text)

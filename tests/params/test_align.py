@@ -59,6 +59,10 @@ def test_the_choices_are_the_alignment_packages_own():
      "comparison.efficiency.shares.a: must be > 0, got 0"),
     (lambda d: d["comparison"]["ablations"].pop("full"),
      "comparison.efficiency: needs the ablation `full` (the curve's point at train_pairs)"),
+    (lambda d: d["comparison"]["zero_shot"]["backbone"].update(kind="encoder"),
+     "comparison.zero_shot.backbone.kind: must be causal (the zero-shot row generates), got 'encoder'"),
+    (lambda d: d["comparison"]["zero_shot"].update(test_questions=0),
+     "comparison.zero_shot.test_questions: must be null or >= 1, got 0"),
 ])
 def test_align_and_comparison_are_checked(mutate, message):
     assert error_of(mutate).startswith(f"params.yaml: {message}")
