@@ -198,15 +198,21 @@ class BinPickEnv(BaseEnv):
             self.in_scene.remove(k)
 
     # ---- state --------------------------------------------------------------------
-    def height(self, k: int) -> float:
-        """Height (m) of scene object ``k``'s centre of mass."""
+    def centre_of_mass(self, k: int) -> np.ndarray:
+        """World position (m, (3,)) of scene object ``k``'s centre of mass (its mesh origin may
+        be far from it: a wrench's is the end of its handle)."""
         actor = self.objects[k]
         body = actor._objs[0].find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
-        return float((actor._objs[0].pose * body.cmass_local_pose).p[2])
+        return np.asarray((actor._objs[0].pose * body.cmass_local_pose).p, dtype=np.float64)
+
+    def height(self, k: int) -> float:
+        """Height (m) of scene object ``k``'s centre of mass."""
+        return float(self.centre_of_mass(k)[2])
 
     def inside_tray(self, k: int) -> bool:
+        """Whether object ``k``'s centre of mass is over the tray, below its walls' top."""
         length, width, wall = (x * MM for x in self.config.tray_mm)
-        x, y, z = self.objects[k].pose.p[0].tolist()
+        x, y, z = self.centre_of_mass(k).tolist()
         return abs(x) < length / 2 + 0.01 and abs(y) < width / 2 + 0.01 and z < wall + 0.02
 
     def support(self) -> list[tuple[int, int]]:
