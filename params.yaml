@@ -293,6 +293,9 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   settle_s: 0.5              # simulated before the first picture (the scene's poses came from another simulator)
   perception: [ground_truth, detector]   # simulator segmentation | the trained detector
   planners: [geometric, oracle]          # geometric | mllm | oracle (the oracle runs with ground truth only)
+  executors: [physical, teleport]        # physical: the Panda grasps | teleport: the chosen object is removed
+                             # without a grasp, so planning and perception are scored apart from grasping (the
+                             # oracle is at 100 % OPR there by construction); every setting runs under each
   detector_conf: 0.25        # detections below this confidence are ignored
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up

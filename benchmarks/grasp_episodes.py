@@ -1,12 +1,12 @@
 """Benchmark: grasp-loop speed (seconds an episode and a grasp operation, one process).
 
 Runs the default profile's first ``-n`` planning cases once each (geometric planner,
-ground-truth perception) in one ``AssemMateBinPick-v1`` env, after a warm-up episode
-(shader compilation), and prints seconds an episode, a grasp operation and a control
-step. It bounds the grasp stage: episodes x seconds / workers. Needs the scenes,
-detector and evaluate outputs (``dvc repro evaluate detector``).
+ground-truth perception, the physical executor or ``--executor``) in one
+``AssemMateBinPick-v1`` env, after a warm-up episode (shader compilation), and prints
+seconds an episode, a grasp operation and a control step. It bounds the grasp stage:
+episodes x seconds / workers. Needs the scenes, detector and evaluate outputs (``dvc repro evaluate detector``).
 
-    .venv/bin/python benchmarks/grasp_episodes.py [-n 4]
+    .venv/bin/python benchmarks/grasp_episodes.py [-n 4] [--executor teleport]
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from pipeline.grasping.cases import planning_cases, read_predictions, scenes_for_case  # noqa: E402
+from pipeline.grasping.choices import EXECUTORS  # noqa: E402
 from pipeline.grasping.grasp_flow import _runner  # noqa: E402
 from pipeline.grasping.planners import GeometricPlanner  # noqa: E402
 from pipeline.params import load_params  # noqa: E402
@@ -30,6 +31,7 @@ from pipeline.vision.catalogue import read_catalogue  # noqa: E402
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-n", type=int, default=4, help="planning cases to run")
+    parser.add_argument("--executor", default="physical", choices=EXECUTORS, help="how chosen objects leave the tray")
     args = parser.parse_args()
     params = load_params()
     grasp, paths = params.grasp, params.paths
@@ -42,7 +44,7 @@ def main() -> int:
     start = time.perf_counter()
     operations = steps = 0
     for case in cases[:args.n]:
-        result = runner.run(case, scenes[case.id], planner, "ground_truth")
+        result = runner.run(case, scenes[case.id], planner, "ground_truth", args.executor)
         operations += len(result.operations)
         steps += sum(o.steps for o in result.operations)
     seconds = time.perf_counter() - start

@@ -315,14 +315,20 @@ def check_vision(root: Path) -> None:
 
 def check_grasp(root: Path) -> None:
     """Grasp episodes from the QA answers: a single- and a multi-hop case, one run each, every
-    (planner, perception) setting."""
+    (planner, perception, executor) setting; the oracle at 100 % under the perfect executor."""
     metrics = json.loads((root / "reports" / "grasp_metrics.json").read_text())
-    assert set(metrics["settings"]) == {"geometric/ground_truth", "geometric/detector", "oracle/ground_truth"}
+    settings = {"geometric/ground_truth", "geometric/detector", "oracle/ground_truth"}
+    assert set(metrics["settings"]) == settings | {f"{s}@teleport" for s in settings}
     for name, setting in metrics["settings"].items():
         assert setting["all"]["episodes"] == 2, name           # one case a kind, one run each
-        if name.endswith("ground_truth"):    # the one-epoch detector may see nothing at all
+        if "ground_truth" in name:    # the one-epoch detector may see nothing at all
             assert setting["all"]["grasp_operations"] >= 1 and 0.0 <= setting["all"]["grasp_success"] <= 1.0
+            failed = setting["all"]["grasp_operations"] - round(setting["all"]["grasp_success"]
+                                                                 * setting["all"]["grasp_operations"])
+            assert sum(setting["all"]["failure_tally"].values()) == failed, name
     assert 0.0 <= metrics["oracle/ground_truth/single/opr"] <= 1.0
+    assert metrics["oracle/ground_truth@teleport/single/opr"] == 1.0
+    assert metrics["oracle/ground_truth@teleport/multi/opr"] == 1.0
     episodes = json.loads((root / "reports" / "grasp" / "episodes.json").read_text())
     assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values())
     strips = list((root / "reports" / "grasp").glob("*.png"))

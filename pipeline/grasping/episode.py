@@ -8,6 +8,11 @@ support relation at that moment); *successful* when that object is then held abo
 tray. A target counts as reached when a copy of it is held; its *steps* are the grasp
 operations spent on it. Objects that end up outside the tray (placed or knocked out) leave
 the scene.
+
+Two executors: ``physical`` (the Panda grasps, :mod:`pipeline.grasping.execution`) and
+``teleport``, the perfect grasp: the chosen object leaves the tray without a grasp, so the
+planner and the perception are scored apart from grasping. Under it the oracle's every
+choice is optimal (it may remove an object no percept shows).
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is abo
 REACH_CHECKS = 8        # best grasp candidates tested for a collision-free arm pose
 FLOOR_POINT_M = 0.001   # scene points lower than this are the tray floor
 SAME_SPOT_M = 0.015     # a mask centred this close to a failed pick is taken for the same object
+TELEPORT_SETTLE_S = 0.3  # simulated after a teleported removal, before the next picture (as after a pick)
 
 
 def capture(env) -> Observation:
@@ -58,7 +64,7 @@ def capture(env) -> Observation:
 @dataclass
 class Operation:
     target: str
-    chosen: str | None           # the percept's label
+    chosen: str | None           # the percept's label ("(unseen)": the oracle's pick no percept shows)
     truth: str | None            # the simulated object under it (class name)
     optimal: bool
     success: bool
@@ -67,6 +73,9 @@ class Operation:
     fallback: str
     blockers_before: int         # the target's blockers in the simulator before the pick
     steps: int                   # control steps the pick took
+    truth_id: int | None = None  # the simulated object's index (copies of a class told apart)
+    attempt: int = 0             # failed picks at this spot before this one (0: a new decision)
+    held_at_close: bool | None = None   # the fingers held it once closed (physical picks that closed)
 
     def record(self) -> dict:
         return dict(self.__dict__)
@@ -79,6 +88,8 @@ class EpisodeResult:
     scene: str
     planner: str
     perception: str
+    executor: str                # physical | teleport
+    budget: int                  # grasp operations a target may take (max_grasps_per_target)
     targets: list[str]
     reached: list[bool] = field(default_factory=list)
     steps: list[int] = field(default_factory=list)          # grasp operations per target
@@ -88,7 +99,8 @@ class EpisodeResult:
 
     def record(self) -> dict:
         return {"case": self.case, "kind": self.kind, "scene": self.scene, "planner": self.planner,
-                "perception": self.perception, "targets": self.targets, "reached": self.reached,
+                "perception": self.perception, "executor": self.executor, "budget": self.budget,
+                "targets": self.targets, "reached": self.reached,
                 "steps": self.steps, "optimal_steps": self.optimal_steps,
                 "operations": [o.record() for o in self.operations]}
 
@@ -165,8 +177,9 @@ class EpisodeRunner:
                 self.base.park(k)
 
     def run(self, case: PlanningCase, annotation: dict, planner: Planner, perception: str,
-            frames: bool = False) -> EpisodeResult:
-        """One episode of ``case`` in the scene ``annotation`` (see the module docstring)."""
+            executor: str = "physical", frames: bool = False) -> EpisodeResult:
+        """One episode of ``case`` in the scene ``annotation`` (see the module docstring);
+        ``executor`` teleport removes each chosen object without a grasp."""
         torch.manual_seed(0)
         self.env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
         self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m,
@@ -174,14 +187,15 @@ class EpisodeRunner:
         self._settle(self.params.settle_s)
         self.executor.go_to_place()
         memory = FailureMemory()
-        result = EpisodeResult(case.id, case.kind, annotation["scene"], planner.name, perception, list(case.targets))
+        result = EpisodeResult(case.id, case.kind, annotation["scene"], planner.name, perception, executor,
+                               self.params.max_grasps_per_target, list(case.targets))
         for target in case.targets:
             self._tidy()
             copies = self._copies(target)
             result.optimal_steps.append(min((len(blockers(self.base.support(), t)) + 1 for t in copies), default=0))
             steps, reached = 0, False
             while steps < self.params.max_grasps_per_target and not reached and self._copies(target):
-                operation = self._operation(target, planner, perception, memory,
+                operation = self._operation(target, planner, perception, executor == "teleport", memory,
                                             result.frames if frames else None, steps + 1)
                 if operation is None:
                     break                       # the planner sees nothing to pick
@@ -198,9 +212,10 @@ class EpisodeRunner:
     def _copies(self, target: str) -> list[int]:
         return [k for k in self.base.in_scene if self.base.names[k] == target]
 
-    def _operation(self, target: str, planner: Planner, perception: str, memory: FailureMemory,
+    def _operation(self, target: str, planner: Planner, perception: str, teleport: bool, memory: FailureMemory,
                    frames: list | None, step: int) -> Operation | None:
-        """Perceive, choose, grasp and execute once; None when the planner has no choice."""
+        """Perceive, choose, grasp and execute once (``teleport``: remove the chosen object
+        without a grasp); None when the planner has no choice."""
         observation = capture(self.env)
         points = observation.points()
         percepts = [p for p in self._percepts(observation, perception)
@@ -209,33 +224,56 @@ class EpisodeRunner:
         copies = self._copies(target)
         state = PlanningState(observation, percepts, target, points[..., 2], relation,
                               {k: self.base.height(k) for k in self.base.in_scene},
-                              {k: self.base.names[k] for k in self.base.in_scene})
+                              {k: self.base.names[k] for k in self.base.in_scene}, unseen_ok=teleport)
         choice = planner.choose(state)
-        if choice.index is None:
+        if choice.index is None and choice.object is None:
             return None
-        percept = percepts[choice.index]
-        operation = Operation(target, percept.label,
-                              None if percept.truth is None else self.base.names[percept.truth],
-                              percept.truth is not None and percept.truth in optimal_next(relation, copies),
-                              False, None, "", choice.fallback, min(len(blockers(relation, t)) for t in copies), 0)
-        where = _centre(points, percept)
-        grasp, operation.reason = self._grasp(points, observation, percept, memory.attempts(where))
-        if grasp is not None:
-            outcome = self.executor.pick(grasp)
-            operation.steps, operation.reason = outcome.steps, outcome.reason
-            if outcome.lifted is not None:
-                operation.lifted = self.base.names[outcome.lifted]
-                operation.success = outcome.lifted == percept.truth
-                self._settle(0.3)
-                self.base.park(outcome.lifted)
-        if not operation.success:
+        percept = None if choice.index is None else percepts[choice.index]
+        truth = choice.object if percept is None else percept.truth
+        label = f"{self.base.names[truth]} (unseen)" if percept is None else percept.label
+        operation = Operation(target, label, None if truth is None else self.base.names[truth],
+                              truth is not None and truth in optimal_next(relation, copies),
+                              False, None, "", choice.fallback, min(len(blockers(relation, t)) for t in copies), 0,
+                              truth_id=truth)
+        where = None if percept is None else _centre(points, percept)
+        operation.attempt = 0 if where is None else memory.attempts(where)
+        if teleport:
+            self._teleport(operation, truth)
+        else:
+            self._pick(operation, points, observation, percept, truth)
+        if not operation.success and where is not None:
             memory.failed(where)
         self._tidy()
         if frames is not None:
             mark = "optimal" if operation.optimal else "not optimal"
             frames.append(_frame(observation, percepts, choice.index,
-                                 f"{step}: {percept.label} ({mark}) -> {operation.lifted or 'nothing held'}"))
+                                 f"{step}: {label} ({mark}) -> {operation.lifted or 'nothing held'}"))
         return operation
+
+    def _pick(self, operation: Operation, points: np.ndarray, observation: Observation, percept: Percept,
+              truth: int | None) -> None:
+        """Grasp the object under ``percept`` with the arm; the outcome into ``operation``."""
+        grasp, operation.reason = self._grasp(points, observation, percept, operation.attempt)
+        if grasp is None:
+            return
+        outcome = self.executor.pick(grasp, truth)
+        operation.steps, operation.reason = outcome.steps, outcome.reason
+        operation.held_at_close = outcome.held_at_close
+        if outcome.lifted is not None:
+            operation.lifted = self.base.names[outcome.lifted]
+            operation.success = outcome.lifted == truth
+            self._settle(0.3)
+            self.base.park(outcome.lifted)
+
+    def _teleport(self, operation: Operation, truth: int | None) -> None:
+        """The perfect grasp: the chosen object leaves the tray at once, the rest settles
+        (a mask over no object removes nothing)."""
+        if truth is None or truth not in self.base.in_scene:
+            operation.reason = "nothing under the mask"
+            return
+        self.base.park(truth)
+        self._settle(TELEPORT_SETTLE_S)
+        operation.lifted, operation.success = self.base.names[truth], True
 
     def _grasp(self, points: np.ndarray, observation: Observation, percept: Percept,
                attempt: int) -> tuple[GraspPose | None, str]:

@@ -31,11 +31,14 @@ PRESHAPE_MARGIN_M = 0.004        # each finger opens this much wider than the gr
 @dataclass(frozen=True)
 class PickOutcome:
     """What one pick did: ``lifted`` the object index of the scene object held above the
-    tray after the lift (or None), ``reason`` why not when None, ``steps`` control steps."""
+    tray after the lift (or None), ``reason`` why not when None, ``steps`` control steps,
+    ``held_at_close`` whether the fingers held the chosen object once closed, before the
+    lift (None when the pick stopped before closing or no object was chosen)."""
 
     lifted: int | None
     reason: str
     steps: int
+    held_at_close: bool | None = None
 
 
 class Executor:
@@ -140,8 +143,9 @@ class Executor:
                 return k
         return None
 
-    def pick(self, grasp: GraspPose) -> PickOutcome:
-        """Run one pick at ``grasp``; ends with the hand at the place pose, open."""
+    def pick(self, grasp: GraspPose, chosen: int | None = None) -> PickOutcome:
+        """Run one pick at ``grasp`` of the scene object ``chosen`` (the one under the mask,
+        if any); ends with the hand at the place pose, open."""
         start = self._steps()
         pose = self.base.agent.build_grasp_pose(grasp.approach, grasp.closing, grasp.centre)
         pre = sapien.Pose(grasp.centre - PRE_GRASP_M * grasp.approach, pose.q)
@@ -155,6 +159,8 @@ class Executor:
         self._correct(pose)
         with contextlib.redirect_stdout(io.StringIO()):
             self.solver.close_gripper(t=12)
+        held_at_close = (None if chosen is None
+                         else bool(self.base.agent.is_grasping(self.base.objects[chosen])[0]))
         lift = sapien.Pose([*grasp.centre[:2], max(grasp.centre[2], self.wall) + self.lift_m], pose.q)
         self._move(lift)
         lifted = self.held()
@@ -163,4 +169,4 @@ class Executor:
         self.go_to_place()
         self.release()
         return PickOutcome(lifted, "" if lifted is not None else "nothing held after the lift",
-                           self._steps() - start)
+                           self._steps() - start, held_at_close)

@@ -1,4 +1,4 @@
-"""Prefect flow of the ``grasp`` stage: planning cases x runs x (planner, perception)
+"""Prefect flow of the ``grasp`` stage: planning cases x runs x (planner, perception, executor)
 episodes in ManiSkill, in worker processes (:func:`pipeline.distributed.fan_out.fan_out`).
 
 Each worker process keeps one ``AssemMateBinPick-v1`` env (its renderer compiles shaders
@@ -48,6 +48,7 @@ class EpisodeSpec:
     scene: str            # annotation file name, e.g. scene_0022.json
     planner: str
     perception: str
+    executor: str         # physical | teleport
     run: int
     frames: bool          # draw a frame strip of this episode
 
@@ -90,11 +91,11 @@ def run_chunk(specs: list[EpisodeSpec], classes: list[ObjectClass], objects_dir:
         annotation = json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
         start = time.perf_counter()
         result = runner.run(spec.case, annotation, _planner(spec.planner, params), spec.perception,
-                            frames=spec.frames)
+                            spec.executor, frames=spec.frames)
         record = {**result.record(), "run": spec.run, "question": spec.case.question,
                   "seconds": round(time.perf_counter() - start, 2), "pid": os.getpid()}
         if spec.frames and result.frames:
-            name = f"{spec.planner}_{spec.perception}_{spec.case.id}_run{spec.run}.png"
+            name = f"{spec.planner}_{spec.perception}_{spec.executor}_{spec.case.id}_run{spec.run}.png"
             cv2.imwrite(str(Path(frames_dir) / name), _strip(result.frames))
             record["frames"] = name
         done.append(record)
@@ -123,16 +124,17 @@ def _strip(frames: list[np.ndarray], per_row: int = 6) -> np.ndarray:
 
 
 def plan_episodes(cases: list[PlanningCase], scenes: list[dict], params: GraspParams, seed: int) -> list[EpisodeSpec]:
-    """Every (planner, perception) x case x run; a frame strip for the first
+    """Every (planner, perception, executor) x case x run; a frame strip for the first
     ``frame_strips`` episodes of each setting."""
     specs = []
-    for planner, perception in params.settings():
+    for planner, perception, executor in params.settings():
         drawn = 0
         for case in cases:
             for run, annotation in enumerate(scenes_for_case(case, scenes, params.cases, seed)):
                 frames = drawn < params.frame_strips and run == 0
                 drawn += frames
-                specs.append(EpisodeSpec(case, f"{annotation['scene']}.json", planner, perception, run, frames))
+                specs.append(EpisodeSpec(case, f"{annotation['scene']}.json", planner, perception, executor, run,
+                                         frames))
     return specs
 
 
@@ -143,8 +145,9 @@ class GraspResult:
 
 
 def _flat(summary: dict) -> dict:
-    """The headline figures as flat keys (``geometric/ground_truth/single/opr``)."""
-    keep = ("opr", "avg_steps", "grasp_success", "target_success")
+    """The headline figures as flat keys (``geometric/ground_truth/single/opr``,
+    ``oracle/ground_truth@teleport/multi/opr``)."""
+    keep = ("opr", "opr_decision", "avg_steps", "avg_steps_all", "grasp_success", "target_success")
     return {f"{setting}/{kind}/{k}": v[k] for setting, kinds in summary.items()
             for kind, v in kinds.items() if kind != "all" for k in keep}
 
@@ -184,12 +187,17 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     except Exception as e:   # a simulator error or a crashed worker, after its retry
         raise GraspRunError(f"grasp episodes failed: {type(e).__name__}: {e}") from None
     records = [r for chunk in done for r in chunk]
-    records.sort(key=lambda r: (r["planner"], r["perception"], r["case"], r["run"]))
-    summary = summarise(records)
+    records.sort(key=lambda r: (r["executor"], r["planner"], r["perception"], r["case"], r["run"]))
+    summary = summarise(records, params.max_grasps_per_target)
+    for name, kinds in summary.items():     # by construction (planners.OraclePlanner): a miss is a bug
+        if name.startswith("oracle/") and name.endswith("@teleport") and kinds["all"]["opr"] not in (None, 1.0):
+            logger.warning("%s: OPR %.3f, not 1: the oracle's choice was not optimal under the perfect executor",
+                           name, kinds["all"]["opr"])
     metrics = {**_flat(summary), "settings": summary, "per_class": per_class(records),
                "cases": [{"id": c.id, "kind": c.kind, "question": c.question, "targets": list(c.targets),
                           "gold": c.gold} for c in cases],
-               "runs_per_case": params.cases.runs, "robot": params.robot, "sim_backend": params.sim_backend,
+               "runs_per_case": params.cases.runs, "max_grasps_per_target": params.max_grasps_per_target,
+               "robot": params.robot, "sim_backend": params.sim_backend,
                "episode_seconds_mean": round(float(np.mean([r["seconds"] for r in records])), 2),
                "seconds": round(time.perf_counter() - start, 2)}
     return GraspResult(metrics, records)

@@ -1,16 +1,24 @@
 """The grasp stage's figures, from episode records (:meth:`EpisodeResult.record`).
 
-Per (planner, perception) and per case kind (single-hop, multi-hop), over every grasp
-operation and target of its episodes (DESIGN.md):
+Per setting (planner, perception, executor) and per case kind (single-hop, multi-hop), over
+every grasp operation and target of its episodes (DESIGN.md):
 
-- ``opr``: optimal grasp operations / all grasp operations;
-- ``avg_steps``: grasp operations per target, over the targets reached;
+- ``opr``: optimal grasp operations / all grasp operations (the paper's OPR);
+- ``opr_decision``: the same over decisions only, an operation's first pick at its spot
+  (``attempt`` 0), so retries of one failed grasp neither inflate nor dilute it;
+- ``avg_steps``: grasp operations per target, over the targets reached (the paper's);
+- ``avg_steps_all``: over every target, one not reached counted at the budget
+  (``max_grasps_per_target``), so a planner that gives up early cannot look better;
 - ``grasp_success``: operations whose chosen object was then held / all operations;
 - ``target_success``: targets reached / all targets;
 - ``optimal_steps``: the shortest plan per target at its start (the scene's difficulty);
+- ``failure_tally``: every failed operation in one of :data:`FAILURES` (:func:`failure_kind`);
 - ``fallbacks``: ``mllm`` decisions that fell back to ``geometric``, by reason.
 
-Rates are fractions in [0, 1]; None where there is nothing to divide by.
+Every rate and mean has a 95 % interval beside it (``<name>_ci95``, ``[low, high]``):
+Wilson's for rates, a bootstrap over episodes for means (:mod:`pipeline.grasping.intervals`).
+Operations of one episode are not independent, so the Wilson interval of an operation rate
+is a little narrow. Rates are fractions in [0, 1]; None where there is nothing to divide by.
 """
 
 from __future__ import annotations
@@ -19,52 +27,109 @@ from collections import Counter
 
 import numpy as np
 
+from pipeline.grasping.intervals import bootstrap_mean, wilson
+from pipeline.params.grasp import setting_name
+
+FAILURES = ("missed", "slipped", "blocked", "unreachable", "wrong object")
+UNREACHABLE = ("no reachable grasp", "no path to the pre-grasp", "no path down to the grasp")
+
 
 def _rate(numerator: int, denominator: int) -> float | None:
     return round(numerator / denominator, 4) if denominator else None
 
 
-def summarise_episodes(records: list[dict]) -> dict:
-    """The figures of one group of episode records."""
+def failure_kind(operation: dict) -> str:
+    """Why a failed operation failed, one of :data:`FAILURES` ("" for a success):
+
+    - ``blocked``: no grasp fits between the neighbours (no collision-free candidate);
+    - ``unreachable``: no arm pose or path reaches a grasp;
+    - ``wrong object``: another object came up than the one under the mask;
+    - ``slipped``: the fingers held the object once closed, and it was gone after the lift;
+    - ``missed``: the fingers closed on nothing of it, or the mask lay over no object.
+    """
+    if operation["success"]:
+        return ""
+    reason = operation["reason"]
+    if reason == "no collision-free grasp":
+        return "blocked"
+    if reason in UNREACHABLE:
+        return "unreachable"
+    if operation["lifted"] is not None:
+        return "wrong object"
+    if operation.get("held_at_close"):
+        return "slipped"
+    return "missed"
+
+
+def _with_rate(out: dict, name: str, hits: int, n: int) -> None:
+    out[name], out[f"{name}_ci95"] = _rate(hits, n), wilson(hits, n)
+
+
+def _with_mean(out: dict, name: str, groups: list[list[float | None]]) -> None:
+    """The mean and its interval; None for both when a value is unknown (None)."""
+    values = [v for g in groups for v in g]
+    known = values and None not in values
+    out[name] = round(float(np.mean(values)), 3) if known else None
+    out[f"{name}_ci95"] = bootstrap_mean(groups) if known else None
+
+
+def summarise_episodes(records: list[dict], budget: int | None = None) -> dict:
+    """The figures of one group of episode records; ``budget``: the steps an unreached target
+    counts for when a record does not say (records before the field)."""
     operations = [o for r in records for o in r["operations"]]
+    decisions = [o for o in operations if o.get("attempt", 0) == 0]
     targets = [(steps, reached, optimal) for r in records
                for steps, reached, optimal in zip(r["steps"], r["reached"], r["optimal_steps"], strict=True)]
-    reached_steps = [steps for steps, reached, _ in targets if reached]
     fallbacks = Counter(o["fallback"] for o in operations if o["fallback"])
-    return {
-        "episodes": len(records),
-        "targets": len(targets),
-        "grasp_operations": len(operations),
-        "opr": _rate(sum(o["optimal"] for o in operations), len(operations)),
-        "avg_steps": round(float(np.mean(reached_steps)), 3) if reached_steps else None,
-        "grasp_success": _rate(sum(o["success"] for o in operations), len(operations)),
-        "target_success": _rate(sum(reached for _, reached, _ in targets), len(targets)),
+    tally = Counter(failure_kind(o) for o in operations if not o["success"])
+    out = {"episodes": len(records), "targets": len(targets), "grasp_operations": len(operations),
+           "decisions": len(decisions)}
+    _with_rate(out, "opr", sum(o["optimal"] for o in operations), len(operations))
+    _with_rate(out, "opr_decision", sum(o["optimal"] for o in decisions), len(decisions))
+    _with_mean(out, "avg_steps", [[s for s, reached in zip(r["steps"], r["reached"], strict=True) if reached]
+                                  for r in records])
+    _with_mean(out, "avg_steps_all", [[s if reached else r.get("budget", budget) for s, reached
+                                       in zip(r["steps"], r["reached"], strict=True)] for r in records])
+    _with_rate(out, "grasp_success", sum(o["success"] for o in operations), len(operations))
+    _with_rate(out, "target_success", sum(reached for _, reached, _ in targets), len(targets))
+    out.update({
         "optimal_steps": round(float(np.mean([o for _, _, o in targets])), 3) if targets else None,
+        "failure_tally": {kind: tally.get(kind, 0) for kind in FAILURES},
         "fallbacks": sum(fallbacks.values()),
         "fallback_reasons": dict(sorted(fallbacks.items())),
-        "failures": dict(sorted(Counter(o["reason"] for o in operations if not o["success"] and o["reason"]).items())),
-    }
+        "failures": dict(sorted(Counter(o["reason"] or "another object lifted"
+                                        for o in operations if not o["success"]).items())),
+    })
+    return out
 
 
-def summarise(records: list[dict]) -> dict:
-    """``{"<planner>/<perception>": {"single": {...}, "multi": {...}, "all": {...}}}``."""
-    settings = sorted({(r["planner"], r["perception"]) for r in records})
+def summarise(records: list[dict], budget: int | None = None) -> dict:
+    """``{setting_name: {"single": {...}, "multi": {...}, "all": {...}}}``
+    (:func:`pipeline.params.grasp.setting_name`: ``geometric/ground_truth``,
+    ``oracle/ground_truth@teleport``)."""
+    key = lambda r: (r["planner"], r["perception"], r.get("executor", "physical"))  # noqa: E731
     out = {}
-    for planner, perception in settings:
-        group = [r for r in records if r["planner"] == planner and r["perception"] == perception]
-        out[f"{planner}/{perception}"] = {
-            kind: summarise_episodes([r for r in group if kind == "all" or r["kind"] == kind])
+    for setting in sorted({key(r) for r in records}, key=lambda s: (s[2] != "physical", s)):
+        group = [r for r in records if key(r) == setting]
+        out[setting_name(*setting)] = {
+            kind: summarise_episodes([r for r in group if kind == "all" or r["kind"] == kind], budget)
             for kind in ("single", "multi", "all")}
     return out
 
 
 def per_class(records: list[dict]) -> dict:
-    """Grasp success per chosen class (``{name: {"operations", "success"}}``), all settings."""
-    counts: dict[str, list[int]] = {}
+    """Grasp success per chosen class under the physical executor, every setting together
+    (``{name: {"operations", "success", "success_ci95", "failure_tally"}}``)."""
+    ops: dict[str, list[dict]] = {}
     for r in records:
+        if r.get("executor", "physical") != "physical":
+            continue
         for o in r["operations"]:
-            name = o["truth"] or "(nothing under the mask)"
-            tally = counts.setdefault(name, [0, 0])
-            tally[0] += 1
-            tally[1] += int(o["success"])
-    return {name: {"operations": n, "success": _rate(ok, n)} for name, (n, ok) in sorted(counts.items())}
+            ops.setdefault(o["truth"] or "(nothing under the mask)", []).append(o)
+    out = {}
+    for name, group in sorted(ops.items()):
+        ok = sum(o["success"] for o in group)
+        tally = Counter(failure_kind(o) for o in group if not o["success"])
+        out[name] = {"operations": len(group), "success": _rate(ok, len(group)), "success_ci95": wilson(ok, len(group)),
+                     "failure_tally": {k: v for k, v in sorted(tally.items())}}
+    return out

@@ -36,17 +36,21 @@ class PlanningState:
     true_relation: set[tuple[int, int]] = field(default_factory=set)
     true_heights: dict[int, float] = field(default_factory=dict)
     scene_names: dict[int, str] = field(default_factory=dict)   # object index -> class name
+    unseen_ok: bool = False                 # the executor can remove an object no percept shows (teleport)
 
 
 @dataclass(frozen=True)
 class Choice:
     """The percept to grasp (index into ``state.percepts``; None: nothing to do), how it was
-    chosen, and why a planner fell back to ``geometric`` (empty when it did not)."""
+    chosen, and why a planner fell back to ``geometric`` (empty when it did not). ``object``:
+    the simulator object to remove when no percept shows it (the oracle under the teleport
+    executor; ``index`` is None then)."""
 
     index: int | None
     planner: str
     fallback: str = ""
     reply: str = ""
+    object: int | None = None
 
 
 class Planner(Protocol):
@@ -81,7 +85,9 @@ class GeometricPlanner:
 class OraclePlanner:
     """Reads the simulator's support relation; picks by :func:`next_removal` over all
     copies of the target in the scene, seen or not, and grasps the chosen object through
-    its ground-truth percept."""
+    its ground-truth percept. When it is not in view, the teleport executor removes it
+    all the same (``state.unseen_ok``: so every choice is optimal by construction); a
+    grasp needs a mask, so the physical one takes the topmost visible free object."""
 
     name = "oracle"
 
@@ -91,6 +97,8 @@ class OraclePlanner:
         by_truth = {p.truth: i for i, p in enumerate(state.percepts)}
         if chosen in by_truth:
             return Choice(by_truth[chosen], self.name)
+        if chosen is not None and state.unseen_ok:
+            return Choice(None, self.name, object=chosen)
         # the chosen object is not in view (hidden by something not touching it): the
         # topmost visible free object instead
         visible = [p.truth for p in state.percepts if p.truth is not None]

@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from pipeline.grasping.choices import ANSWERS, PERCEPTIONS, PLANNERS, ROBOTS, SIM_BACKENDS
+from pipeline.grasping.choices import ANSWERS, EXECUTORS, PERCEPTIONS, PLANNERS, ROBOTS, SIM_BACKENDS
 from pipeline.params.base import FieldError, Section, rule
 
 Positive = Annotated[float, Field(gt=0)]
@@ -74,6 +74,8 @@ class GraspParams(Section):
     settle_s: Annotated[float, Field(ge=0)]   # simulated before the first picture
     perception: Annotated[list[Literal[PERCEPTIONS]], Field(min_length=1)]
     planners: Annotated[list[Literal[PLANNERS]], Field(min_length=1)]
+    executors: Annotated[list[Literal[EXECUTORS]], Field(min_length=1)]   # physical: the arm grasps | teleport:
+                                       # the chosen object is removed without a grasp (planning apart from grasping)
     detector_conf: Annotated[float, Field(gt=0, lt=1)]   # detections below this confidence are ignored
     max_grasps_per_target: Annotated[int, Field(ge=1)]   # grasps a target may take before it is not reached
     max_attempts_per_object: Annotated[int, Field(ge=1)]  # failed picks at one spot before giving it up
@@ -88,12 +90,21 @@ class GraspParams(Section):
     def _across_keys(self) -> GraspParams:
         if self.sim_hz % self.control_hz:
             raise FieldError("control_hz", f"must divide sim_hz ({self.sim_hz}), got {self.control_hz}")
+        for key in ("perception", "planners", "executors"):
+            values = getattr(self, key)
+            if len(set(values)) < len(values):
+                raise FieldError(key, f"names a value more than once, got {values}")
         if "mllm" in self.planners and self.mllm.endpoint is None:
             raise FieldError("mllm.endpoint", "must be set when planners lists mllm, got None")
         return self
 
-    def settings(self) -> list[tuple[str, str]]:
-        """The (planner, perception) pairs evaluated. The oracle reads the simulator's
-        relation, so it runs with ground-truth perception only."""
-        return [(planner, perception) for planner in self.planners for perception in self.perception
-                if not (planner == "oracle" and perception != "ground_truth")]
+    def settings(self) -> list[tuple[str, str, str]]:
+        """The (planner, perception, executor) triples evaluated. The oracle reads the
+        simulator's relation, so it runs with ground-truth perception only."""
+        return [(planner, perception, executor) for executor in self.executors for planner in self.planners
+                for perception in self.perception if not (planner == "oracle" and perception != "ground_truth")]
+
+
+def setting_name(planner: str, perception: str, executor: str) -> str:
+    """``geometric/ground_truth`` (the physical executor), ``oracle/ground_truth@teleport``."""
+    return f"{planner}/{perception}" + ("" if executor == "physical" else f"@{executor}")

@@ -226,21 +226,49 @@ def vision_section(r: ReportInputs) -> str:
     return "\n".join(parts)
 
 
+def _ci(m: dict, name: str, percent: bool = True) -> str:
+    """``54.0 (44.3-62.8)``: a figure and its 95 % interval, when the metrics have one."""
+    value, ci = m.get(name), m.get(f"{name}_ci95")
+    if value is None:
+        return "–"
+    scale, digits = (100, 1) if percent else (1, 2)
+    text = f"{scale * value:.{digits}f}"
+    return text + (f" ({scale * ci[0]:.{digits}f}-{scale * ci[1]:.{digits}f})" if ci else "")
+
+
 def grasp_section(r: ReportInputs) -> str:
     g = r.files["grasp"]
-    rows = []
+    rows, tallies = [], []
     for setting, kinds in g["settings"].items():
         for kind in ("single", "multi", "all"):
             m = kinds.get(kind)
             if m:
-                rows.append([setting, kind, m["episodes"], _pct(m["opr"]), m["avg_steps"], m.get("optimal_steps"),
-                             _pct(m["grasp_success"]), _pct(m["target_success"])])
+                rows.append([setting, kind, m["episodes"], _ci(m, "opr"), _ci(m, "opr_decision"),
+                             _ci(m, "grasp_success"), _ci(m, "target_success"), _ci(m, "avg_steps", False),
+                             _ci(m, "avg_steps_all", False), m.get("optimal_steps")])
+        tally = (kinds.get("all") or {}).get("failure_tally")
+        if tally is not None:
+            tallies.append([setting, kinds["all"]["grasp_operations"], sum(tally.values()), *tally.values()])
+    budget = g.get("max_grasps_per_target", "the budget")
     parts = ["## Grasping",
              f"Robot {g['robot']} in ManiSkill ({g['sim_backend']}), {g['runs_per_case']} runs a case, "
              f"{len(g['cases'])} planning cases from the QA answers; {_duration(g['seconds'])} in all. "
-             "OPR: grasp operations that lie on an optimal removal plan / all grasp operations (DESIGN.md).",
-             "", _table(["planner / perception", "case kind", "episodes", "OPR", "avg steps", "optimal steps",
-                         "grasp success", "target success"], rows)]
+             "OPR: grasp operations that lie on an optimal removal plan / all grasp operations (DESIGN.md); "
+             "decision OPR: the same over each spot's first pick (retries left out). Steps: grasp operations a "
+             f"target, over the targets reached (the paper's), and over all, one not reached counted at {budget}. "
+             "`@teleport`: the perfect-grasp executor (the chosen object leaves the tray without a grasp), which "
+             "scores planning and perception apart from grasping; the oracle is at 100 % there by construction. "
+             "In brackets: 95 % intervals (Wilson for rates, a bootstrap over episodes for means).",
+             "", _table(["setting", "case kind", "episodes", "OPR", "decision OPR", "grasp success",
+                         "target success", "avg steps (reached)", "avg steps (all)", "optimal steps"], rows)]
+    if tallies:
+        names = list(next(iter(g["settings"].values()))["all"]["failure_tally"])
+        parts += ["", "**Failed grasp operations**, by what went wrong (every failure counted once):", "",
+                  _table(["setting", "operations", "failed", *names], tallies)]
+    classes = [[name, c["operations"], _ci(c, "success")] for name, c in g.get("per_class", {}).items()]
+    if classes:
+        parts += ["", "**Grasp success by the object under the mask** (physical executor, every setting):", "",
+                  _table(["object", "operations", "grasp success"], classes)]
     if r.images.get("strips"):
         strip = r.images["strips"][0]
         parts += ["", f"**An episode** (`{strip.stem}`)", "", _image(strip, r.reports, "episode frame strip")]

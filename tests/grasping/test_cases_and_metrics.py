@@ -9,7 +9,8 @@ import pytest
 
 from pipeline.errors import ConfigError
 from pipeline.grasping.cases import PredictionsError, planning_cases, read_predictions, scenes_for_case
-from pipeline.grasping.metrics import summarise, summarise_episodes
+from pipeline.grasping.intervals import bootstrap_mean, wilson
+from pipeline.grasping.metrics import FAILURES, failure_kind, per_class, summarise, summarise_episodes
 from pipeline.params import CasesParams, GraspParams, load_params
 from tests.conftest import REPO
 
@@ -75,8 +76,10 @@ def test_read_predictions_names_the_file_and_record(tmp_path):
         read_predictions(tmp_path / "missing.json")
 
 
-def operation(optimal: bool, success: bool, fallback: str = "", reason: str = "") -> dict:
-    return {"optimal": optimal, "success": success, "fallback": fallback, "reason": reason, "truth": "x"}
+def operation(optimal: bool, success: bool, fallback: str = "", reason: str = "", attempt: int = 0,
+              lifted: str | None = None, held_at_close: bool | None = None) -> dict:
+    return {"optimal": optimal, "success": success, "fallback": fallback, "reason": reason, "truth": "x",
+            "attempt": attempt, "lifted": "x" if success else lifted, "held_at_close": held_at_close}
 
 
 def test_figures_on_a_hand_worked_pair_of_episodes():
@@ -87,19 +90,66 @@ def test_figures_on_a_hand_worked_pair_of_episodes():
              "steps": [1, 2], "optimal_steps": [1, 1],
              "operations": [operation(True, True), operation(True, False, "not a JSON object", "no path"),
                             operation(False, False)]}
-    both = summarise_episodes([single, multi])
+    both = summarise_episodes([single, multi], budget=8)
     assert both["opr"] == round(4 / 6, 4) and both["grasp_success"] == round(4 / 6, 4)
     assert both["avg_steps"] == 2.0                      # (3 + 1) / 2 targets reached
+    assert both["avg_steps_all"] == round((3 + 1 + 8) / 3, 3)    # the unreached target at the budget
     assert both["target_success"] == round(2 / 3, 4)
-    assert both["fallbacks"] == 1 and both["failures"] == {"no path": 1}
+    assert both["fallbacks"] == 1 and both["failures"] == {"another object lifted": 1, "no path": 1}
+    assert both["opr_ci95"] == wilson(4, 6) and both["opr_ci95"][0] < both["opr"] < both["opr_ci95"][1]
+    assert sum(both["failure_tally"].values()) == 2 == both["grasp_operations"] - 4
     by_kind = summarise([single, multi])["geometric/ground_truth"]
     assert by_kind["single"]["opr"] == round(2 / 3, 4) and by_kind["multi"]["target_success"] == 0.5
-    assert summarise_episodes([])["opr"] is None
+    assert summarise_episodes([])["opr"] is None and summarise_episodes([])["opr_ci95"] is None
+
+
+def test_decision_opr_counts_each_spots_first_pick_only():
+    episode = {"kind": "single", "reached": [True], "steps": [4], "optimal_steps": [1], "budget": 8,
+               "operations": [operation(True, False), operation(True, False, attempt=1),
+                              operation(False, True), operation(True, True)]}
+    m = summarise_episodes([episode])
+    assert m["decisions"] == 3 and m["opr_decision"] == round(2 / 3, 4) and m["opr"] == 0.75
+
+
+def test_every_failure_is_tallied_once_by_what_went_wrong():
+    cases = {"blocked": operation(False, False, reason="no collision-free grasp"),
+             "unreachable": operation(False, False, reason="no path down to the grasp"),
+             "wrong object": operation(False, False, lifted="y"),
+             "slipped": operation(False, False, reason="nothing held after the lift", held_at_close=True),
+             "missed": operation(False, False, reason="nothing held after the lift", held_at_close=False)}
+    for kind, op in cases.items():
+        assert failure_kind(op) == kind
+    assert failure_kind(operation(True, True)) == ""
+    assert failure_kind({**operation(False, False, reason="nothing under the mask"), "truth": None}) == "missed"
+    m = summarise_episodes([{"kind": "single", "reached": [False], "steps": [5], "optimal_steps": [1],
+                             "operations": list(cases.values())}], budget=8)
+    assert m["failure_tally"] == dict.fromkeys(FAILURES, 1)
+
+
+def test_teleport_settings_are_named_apart_and_per_class_is_physical_only():
+    physical = {"planner": "oracle", "perception": "ground_truth", "kind": "single", "reached": [True],
+                "steps": [1], "optimal_steps": [1], "operations": [operation(True, False)]}
+    teleport = {**physical, "executor": "teleport", "operations": [operation(True, True)]}
+    summary = summarise([teleport, physical], budget=8)
+    assert list(summary) == ["oracle/ground_truth", "oracle/ground_truth@teleport"]
+    assert summary["oracle/ground_truth@teleport"]["all"]["opr"] == 1.0
+    assert per_class([physical, teleport])["x"]["operations"] == 1
+
+
+def test_intervals():
+    assert wilson(0, 10) == [0.0, 0.2775] and wilson(5, 10) == [0.2366, 0.7634] and wilson(0, 0) is None
+    assert wilson(10, 10)[1] == 1.0
+    groups = [[1, 2], [3], [2, 2, 2], [5]]
+    low, high = bootstrap_mean(groups)
+    assert low < 2.43 < high and bootstrap_mean(groups) == [low, high]        # seeded
+    assert bootstrap_mean([[1.0]]) is None and bootstrap_mean([]) is None
 
 
 def test_grasp_params_are_checked():
     grasp = load_params(REPO / "params.yaml").grasp
-    assert grasp.settings() == [("geometric", "ground_truth"), ("geometric", "detector"), ("oracle", "ground_truth")]
+    assert grasp.settings() == [(planner, perception, executor) for executor in ("physical", "teleport")
+                                for planner, perception in (("geometric", "ground_truth"), ("geometric", "detector"),
+                                                            ("oracle", "ground_truth"))]
     raw = grasp.model_dump()
 
     def check(data):

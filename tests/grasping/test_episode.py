@@ -34,15 +34,20 @@ def lone(name: str, z: float, extra: list | None = None) -> dict:
             "on": []}
 
 
-@pytest.mark.parametrize("planner", [OraclePlanner(), None])
-def test_one_short_episode_grasps_and_lifts_a_lone_object(env, planner):
+@pytest.mark.parametrize("planner, executor", [(OraclePlanner(), "physical"), (None, "physical"),
+                                               (None, "teleport")])
+def test_one_short_episode_grasps_and_lifts_a_lone_object(env, planner, executor):
     params = load_params(REPO / "params.yaml").grasp
     planner = planner or GeometricPlanner(params.occlusion)
     case = PlanningCase("lone", "single", "Which part?", "HTRV16M_B0A", ("Valve_Body",), "Valve_Body")
-    result = EpisodeRunner(env, params).run(case, lone("Valve_Body", 0.03), planner, "ground_truth", frames=True)
+    result = EpisodeRunner(env, params).run(case, lone("Valve_Body", 0.03), planner, "ground_truth", executor,
+                                            frames=True)
     assert result.reached == [True] and result.steps == [1] and result.optimal_steps == [1]
+    assert result.record()["executor"] == executor and result.record()["budget"] == params.max_grasps_per_target
     (operation,) = result.operations
     assert operation.success and operation.optimal and operation.lifted == "Valve_Body"
+    assert operation.truth_id == 0 and operation.attempt == 0
+    assert operation.held_at_close is (True if executor == "physical" else None)
     assert env.unwrapped.in_scene == []                  # placed outside the tray: out of the scene
     assert len(result.frames) == 2 and result.frames[0].shape == (240, 320, 3)
 

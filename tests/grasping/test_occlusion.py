@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import random
+
 import numpy as np
 import pytest
 
@@ -91,3 +93,29 @@ def test_the_oracle_follows_the_simulators_relation(scene_names, expected):
     s.true_heights = {0: 0.005, 1: 0.025, 2: 0.05}
     s.scene_names = scene_names
     assert s.percepts[OraclePlanner().choose(s).index].name == expected
+
+
+def test_the_oracle_removes_an_unseen_choice_only_under_the_perfect_executor():
+    boxes = {"plate": (20, 20, 100, 110, 0.01), "block": (35, 35, 85, 95, 0.04)}
+    s = state(boxes, "plate")
+    s.true_relation = {(1, 0), (2, 0)}            # object 2 lies on the plate, seen by no percept
+    s.true_heights = {0: 0.005, 1: 0.025, 2: 0.05}
+    s.scene_names = {0: "plate", 1: "block", 2: "cap"}     # render's truths: 0 plate, 1 block
+    physical = OraclePlanner().choose(s)
+    assert s.percepts[physical.index].name == "block" and physical.object is None    # the visible free blocker
+    s.unseen_ok = True
+    teleport = OraclePlanner().choose(s)
+    assert teleport.index is None and teleport.object == 2
+    assert teleport.object in optimal_next(s.true_relation, [0])
+
+
+def test_the_oracles_pick_is_always_optimal_on_random_stacks():
+    """By construction (the perfect executor's 100 %): next_removal is in optimal_next for
+    any acyclic relation (objects lie on lower ones), whatever the copies of the target."""
+    rng = random.Random(0)
+    for _ in range(300):
+        n = rng.randint(2, 9)
+        heights = {k: rng.random() for k in range(n)}
+        relation = {(i, j) for i in range(n) for j in range(n) if heights[i] > heights[j] and rng.random() < 0.3}
+        copies = rng.sample(range(n), rng.randint(1, min(3, n)))
+        assert next_removal(relation, copies, heights) in optimal_next(relation, copies)

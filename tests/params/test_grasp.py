@@ -41,13 +41,19 @@ def test_the_choices_are_the_grasping_packages_own():
     (lambda d: d["grasp"]["mllm"].update(endpoint="127.0.0.1:8000"),
      "grasp.mllm.endpoint: must be an http(s) URL, got '127.0.0.1:8000'"),
     (lambda d: d["grasp"]["mllm"].update(max_reply_bytes=100), "grasp.mllm.max_reply_bytes: must be >= 256, got 100"),
+    (lambda d: d["grasp"].update(executors=["magic"]), "grasp.executors[0]: must be 'physical' or 'teleport', "
+                                                       "got 'magic'"),
+    (lambda d: d["grasp"].update(executors=[]), "grasp.executors: must have at least 1 item, got []"),
+    (lambda d: d["grasp"].update(executors=["teleport", "teleport"]),
+     "grasp.executors: names a value more than once, got ['teleport', 'teleport']"),
 ])
 def test_grasp_is_checked(mutate, message):
     assert error_of(mutate).startswith(f"params.yaml: {message}")
 
 
 def test_the_mllm_planner_with_an_endpoint_and_the_settings(raw):
-    raw["grasp"].update(planners=["mllm", "oracle"], perception=["detector", "ground_truth"])
+    raw["grasp"].update(planners=["mllm", "oracle"], perception=["detector", "ground_truth"], executors=["physical"])
     raw["grasp"]["mllm"]["endpoint"] = "http://127.0.0.1:8000/v1"
     grasp = validate_params(raw, "params.yaml").grasp
-    assert grasp.settings() == [("mllm", "detector"), ("mllm", "ground_truth"), ("oracle", "ground_truth")]
+    assert grasp.settings() == [("mllm", "detector", "physical"), ("mllm", "ground_truth", "physical"),
+                                ("oracle", "ground_truth", "physical")]

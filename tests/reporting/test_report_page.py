@@ -52,9 +52,18 @@ def write_reports(root: Path) -> Path:
                                                                       "classes_scored": 3}}},
         "grasp_metrics.json": {"robot": "panda", "sim_backend": "physx_cpu", "runs_per_case": 1, "seconds": 30.0,
                                "cases": [{"id": "c1"}],
+                               "max_grasps_per_target": 8,
                                "settings": {"geometric/ground_truth": {
-                                   k: {"episodes": 1, "opr": 0.5, "avg_steps": 2.0, "optimal_steps": 1.0,
-                                       "grasp_success": 0.5, "target_success": 1.0} for k in ("single", "all")}}},
+                                   k: {"episodes": 1, "grasp_operations": 2, "opr": 0.5, "opr_ci95": [0.09, 0.91],
+                                       "opr_decision": 0.5, "avg_steps": 2.0, "avg_steps_all": 2.0,
+                                       "optimal_steps": 1.0, "grasp_success": 0.5, "target_success": 1.0,
+                                       "failure_tally": {"missed": 1, "slipped": 0, "blocked": 0, "unreachable": 0,
+                                                         "wrong object": 0}} for k in ("single", "all")},
+                                   "oracle/ground_truth@teleport": {
+                                   k: {"episodes": 1, "opr": 1.0, "avg_steps": 1.0, "optimal_steps": 1.0,
+                                       "grasp_success": 1.0, "target_success": 1.0} for k in ("single", "all")}},
+                               "per_class": {"Valve_Body": {"operations": 2, "success": 0.5,
+                                                            "success_ci95": [0.09, 0.91]}}},
     }
     for name, data in files.items():
         (r / name).parent.mkdir(parents=True, exist_ok=True)
@@ -90,6 +99,10 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
         assert (r / image).is_file(), image
     assert "scenes/enhanced_0.png" in text and "grasp/geometric_ground_truth_single_0_run0.png" in text
+    assert "| geometric/ground_truth | all | 1 | 50.0 (9.0-91.0) | 50.0 |" in text      # a figure and its interval
+    assert "| oracle/ground_truth@teleport | all | 1 | 100.0 | – |" in text             # fields an old file lacks
+    assert "| geometric/ground_truth | 2 | 1 | 1 | 0 | 0 | 0 | 0 |" in text              # the failure tally
+    assert "| Valve_Body | 2 | 50.0 (9.0-91.0) |" in text
 
 
 def test_default_profile_says_so(tmp_path):
