@@ -55,4 +55,5 @@ grasp.cases.multi: 1
 grasp.cases.runs: 1
 grasp.cases.answers: gold
 grasp.max_grasps_per_target: 2
+grasp.isolated_poses: 1
 grasp.frame_strips: 1
