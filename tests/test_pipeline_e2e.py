@@ -329,8 +329,10 @@ def check_grasp(root: Path) -> None:
     assert 0.0 <= metrics["oracle/ground_truth/single/opr"] <= 1.0
     assert metrics["oracle/ground_truth@teleport/single/opr"] == 1.0
     assert metrics["oracle/ground_truth@teleport/multi/opr"] == 1.0
+    alone = metrics["isolated"]                               # every class of the test scene alone, one pose each
+    assert alone["poses"] == len(alone["classes"]) >= 1 and 0.0 <= alone["held"] <= 1.0
     episodes = json.loads((root / "reports" / "grasp" / "episodes.json").read_text())
-    assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values())
+    assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values()) + alone["poses"]
     strips = list((root / "reports" / "grasp").glob("*.png"))
     assert strips and png(strips[0])
 

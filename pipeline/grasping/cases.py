@@ -59,7 +59,7 @@ def read_predictions(path: str | Path) -> list[dict]:
 @dataclass(frozen=True)
 class PlanningCase:
     id: str
-    kind: str                      # single | multi
+    kind: str                      # single | multi (from a QA answer) | isolated (the grasp benchmark)
     question: str
     product: str
     targets: tuple[str, ...]       # grasp targets, in order
@@ -125,3 +125,30 @@ def scenes_for_case(case: PlanningCase, scenes: list[dict], params: CasesParams,
     if params.prefer_buried:
         ranked.sort(key=lambda s: -_buried(s, case.targets[0]))
     return [ranked[r % len(ranked)] for r in range(params.runs)]
+
+
+def isolated_cases(scenes: list[dict], poses: int, seed: int) -> list[tuple[PlanningCase, dict]]:
+    """The isolated-grasp benchmark: every class of the test-split scenes alone in the tray,
+    in up to ``poses`` of its settled poses there (objects that lie on nothing but the
+    tray floor: a real rest pose, at its place in the tray), chosen in seeded order.
+
+    Returns ``(case, annotation)`` pairs: a one-target case ``isolated_<class>_<k>`` of kind
+    ``isolated`` and a one-object scene annotation (the scenes stage's format, ``on`` empty).
+    A class with no such pose in the test scenes has no case.
+    """
+    resting: dict[str, list[tuple[dict, dict]]] = {}
+    for scene in sorted((s for s in scenes if s["split"] == "test"), key=lambda s: s["scene"]):
+        lying_on = {i for i, _ in scene["on"]}
+        for o in scene["objects"]:
+            if o["pose"] is not None and o["object"] not in lying_on:
+                resting.setdefault(o["name"], []).append((scene, o))
+    out = []
+    for name, found in sorted(resting.items()):
+        order = np.random.default_rng([seed, zlib.crc32(name.encode())]).permutation(len(found))
+        for k, i in enumerate(order[:poses]):
+            scene, o = found[i]
+            annotation = {"scene": f"{scene['scene']}_{name}_alone", "family": scene["family"], "split": "test",
+                          "seed": scene["seed"], "objects": [{**o, "object": 0}], "on": []}
+            out.append((PlanningCase(f"isolated_{name}_{k}", "isolated", "", scene["family"], (name,), name),
+                        annotation))
+    return out

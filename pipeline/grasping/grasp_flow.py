@@ -24,8 +24,14 @@ import numpy as np
 
 from pipeline.distributed.fan_out import describe, fan_out
 from pipeline.errors import AssemMateError
-from pipeline.grasping.cases import PlanningCase, planning_cases, read_predictions, scenes_for_case
-from pipeline.grasping.metrics import per_class, summarise
+from pipeline.grasping.cases import (
+    PlanningCase,
+    isolated_cases,
+    planning_cases,
+    read_predictions,
+    scenes_for_case,
+)
+from pipeline.grasping.metrics import isolated_figures, per_class, summarise
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.grasp import GraspParams
 from pipeline.params.parallel import ParallelParams
@@ -51,6 +57,7 @@ class EpisodeSpec:
     executor: str         # physical | teleport
     run: int
     frames: bool          # draw a frame strip of this episode
+    annotation: dict | None = None   # the scene itself (the isolated benchmark's one-object scenes), not a file
 
 
 def _runner(classes: list[ObjectClass], objects_dir: str, scenes: ScenesParams, params: GraspParams,
@@ -88,7 +95,7 @@ def run_chunk(specs: list[EpisodeSpec], classes: list[ObjectClass], objects_dir:
     runner = _runner(classes, objects_dir, scenes, params, detector_dir)
     done = []
     for spec in specs:
-        annotation = json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
+        annotation = spec.annotation or json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
         start = time.perf_counter()
         result = runner.run(spec.case, annotation, _planner(spec.planner, params), spec.perception,
                             spec.executor, frames=spec.frames)
@@ -171,11 +178,14 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
         raise GraspRunError("no planning case: no held-out question's answer names objects of a test scene "
                             "(check scenes.products against split.test_products)")
     specs = plan_episodes(cases, annotations, params, seed)
+    alone = isolated_cases(annotations, params.isolated_poses, seed)
+    specs += [EpisodeSpec(case, annotation["scene"], "geometric", "ground_truth", "physical", 0, False, annotation)
+              for case, annotation in alone]
     use_detector = "detector" in params.perception
     chunks = [specs[i::params.workers * 3] for i in range(min(len(specs), params.workers * 3))]
-    logger.info("%d cases (%d single-hop, %d multi-hop) -> %d episodes in %d tasks on %s", len(cases),
-                sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases), len(specs),
-                len(chunks), describe(parallel, params.workers))
+    logger.info("%d cases (%d single-hop, %d multi-hop) and %d isolated grasps -> %d episodes in %d tasks on %s",
+                len(cases), sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases),
+                len(alone), len(specs), len(chunks), describe(parallel, params.workers))
     run = functools.partial(run_chunk, classes=classes, objects_dir=objects_dir, scenes_dir=scenes_dir,
                             scenes=scenes, params=params, detector_dir=detector_dir if use_detector else None,
                             frames_dir=frames_dir)
@@ -187,18 +197,22 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     except Exception as e:   # a simulator error or a crashed worker, after its retry
         raise GraspRunError(f"grasp episodes failed: {type(e).__name__}: {e}") from None
     records = [r for chunk in done for r in chunk]
-    records.sort(key=lambda r: (r["executor"], r["planner"], r["perception"], r["case"], r["run"]))
-    summary = summarise(records, params.max_grasps_per_target)
+    records.sort(key=lambda r: (r["kind"] == "isolated", r["executor"], r["planner"], r["perception"], r["case"],
+                                r["run"]))
+    episodes = [r for r in records if r["kind"] != "isolated"]
+    summary = summarise(episodes, params.max_grasps_per_target)
     for name, kinds in summary.items():     # by construction (planners.OraclePlanner): a miss is a bug
         if name.startswith("oracle/") and name.endswith("@teleport") and kinds["all"]["opr"] not in (None, 1.0):
             logger.warning("%s: OPR %.3f, not 1: the oracle's choice was not optimal under the perfect executor",
                            name, kinds["all"]["opr"])
-    metrics = {**_flat(summary), "settings": summary, "per_class": per_class(records),
+    isolated = isolated_figures([r for r in records if r["kind"] == "isolated"])
+    metrics = {**_flat(summary), **{f"isolated/{k}": isolated[k] for k in ("first_pick_success", "held")},
+               "settings": summary, "per_class": per_class(episodes), "isolated": isolated,
                "cases": [{"id": c.id, "kind": c.kind, "question": c.question, "targets": list(c.targets),
                           "gold": c.gold} for c in cases],
                "runs_per_case": params.cases.runs, "max_grasps_per_target": params.max_grasps_per_target,
                "robot": params.robot, "sim_backend": params.sim_backend,
-               "episode_seconds_mean": round(float(np.mean([r["seconds"] for r in records])), 2),
+               "episode_seconds_mean": round(float(np.mean([r["seconds"] for r in episodes])), 2),
                "seconds": round(time.perf_counter() - start, 2)}
     return GraspResult(metrics, records)
 

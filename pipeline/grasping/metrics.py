@@ -133,3 +133,25 @@ def per_class(records: list[dict]) -> dict:
         out[name] = {"operations": len(group), "success": _rate(ok, len(group)), "success_ci95": wilson(ok, len(group)),
                      "failure_tally": {k: v for k, v in sorted(tally.items())}}
     return out
+
+
+def isolated_figures(records: list[dict]) -> dict:
+    """The isolated-grasp benchmark (episodes of kind ``isolated``: one object alone in the
+    tray at a rest pose, :func:`pipeline.grasping.cases.isolated_cases`), per class and over
+    all: ``first_pick_success`` (its first pick held it) and ``held`` (held within the picks
+    the robot gives one object), each with its 95 % interval, the picks and their failure
+    tally. An object no pick was tried on (too little of it in view) counts as not held."""
+    def figures(group: list[dict]) -> dict:
+        operations = [o for r in group for o in r["operations"]]
+        tally = Counter(failure_kind(o) for o in operations if not o["success"])
+        out = {"poses": len(group), "picks": len(operations)}
+        _with_rate(out, "first_pick_success", sum(bool(r["operations"]) and r["operations"][0]["success"]
+                                                  for r in group), len(group))
+        _with_rate(out, "held", sum(r["reached"][0] for r in group), len(group))
+        out["failure_tally"] = {kind: tally.get(kind, 0) for kind in FAILURES}
+        return out
+
+    by_class: dict[str, list[dict]] = {}
+    for r in records:
+        by_class.setdefault(r["targets"][0], []).append(r)
+    return {**figures(records), "classes": {name: figures(group) for name, group in sorted(by_class.items())}}

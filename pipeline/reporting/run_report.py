@@ -265,9 +265,19 @@ def grasp_section(r: ReportInputs) -> str:
         names = list(next(iter(g["settings"].values()))["all"]["failure_tally"])
         parts += ["", "**Failed grasp operations**, by what went wrong (every failure counted once):", "",
                   _table(["setting", "operations", "failed", *names], tallies)]
+    alone = g.get("isolated") or {}
+    if alone.get("poses"):
+        rows = [[name, c["poses"], c["picks"], _ci(c, "first_pick_success"), _ci(c, "held"),
+                 ", ".join(f"{k} {v}" for k, v in c["failure_tally"].items() if v) or "–"]
+                for name, c in alone["classes"].items()]
+        parts += ["", f"**Each object alone in the tray** (the isolated-grasp benchmark: {alone['poses']} rest poses "
+                  f"from the test scenes, geometric planner, ground truth, physical executor): first pick held "
+                  f"{_ci(alone, 'first_pick_success')} %, held within the robot's attempts {_ci(alone, 'held')} %.", "",
+                  _table(["object", "poses", "picks", "first pick held", "held", "failed picks"], rows)]
     classes = [[name, c["operations"], _ci(c, "success")] for name, c in g.get("per_class", {}).items()]
     if classes:
-        parts += ["", "**Grasp success by the object under the mask** (physical executor, every setting):", "",
+        parts += ["", "**Grasp success by the object under the mask**, in clutter (physical executor, every setting):",
+                  "",
                   _table(["object", "operations", "grasp success"], classes)]
     if r.images.get("strips"):
         strip = r.images["strips"][0]

@@ -8,9 +8,22 @@ import json
 import pytest
 
 from pipeline.errors import ConfigError
-from pipeline.grasping.cases import PredictionsError, planning_cases, read_predictions, scenes_for_case
+from pipeline.grasping.cases import (
+    PredictionsError,
+    isolated_cases,
+    planning_cases,
+    read_predictions,
+    scenes_for_case,
+)
 from pipeline.grasping.intervals import bootstrap_mean, wilson
-from pipeline.grasping.metrics import FAILURES, failure_kind, per_class, summarise, summarise_episodes
+from pipeline.grasping.metrics import (
+    FAILURES,
+    failure_kind,
+    isolated_figures,
+    per_class,
+    summarise,
+    summarise_episodes,
+)
 from pipeline.params import CasesParams, GraspParams, load_params
 from tests.conftest import REPO
 
@@ -18,7 +31,7 @@ CASES = CasesParams(single=5, multi=5, runs=2, max_targets=3, prefer_buried=True
 
 
 def scene(name: str, objects: list[str], on: list[list[int]], split: str = "test", family: str = "HTRV") -> dict:
-    return {"scene": name, "split": split, "family": family, "on": on,
+    return {"scene": name, "split": split, "family": family, "on": on, "seed": 7,
             "objects": [{"object": k, "name": n, "pose": [0, 0, 0, 1, 0, 0, 0]} for k, n in enumerate(objects)]}
 
 
@@ -170,3 +183,34 @@ def test_grasp_params_are_checked():
     del bad["cases"]["runs"]
     with pytest.raises(ConfigError, match="grasp.cases.runs: missing"):
         check(bad)
+
+
+def test_isolated_cases_put_each_test_class_alone_at_its_floor_rest_poses():
+    cases = isolated_cases(SCENES, poses=2, seed=0)
+    by_class = {}
+    for case, annotation in cases:
+        by_class.setdefault(case.targets[0], []).append(annotation)
+        assert case.kind == "isolated" and len(annotation["objects"]) == 1 and annotation["on"] == []
+        assert annotation["objects"][0]["object"] == 0 and annotation["objects"][0]["name"] == case.targets[0]
+    # Spring_Seat lies on the body in both test scenes, the locknut on the seat in one; the
+    # wrench is only in a training scene
+    assert {name: len(a) for name, a in by_class.items()} == {"Locknut": 1, "Valve_Body": 2}
+    assert {a["scene"] for a in by_class["Valve_Body"]} == {"scene_0001_Valve_Body_alone",
+                                                            "scene_0002_Valve_Body_alone"}
+    assert isolated_cases(SCENES, poses=2, seed=0) == cases and isolated_cases(SCENES, 0, 0) == []
+
+
+def test_isolated_figures_per_class_and_over_all():
+    def alone(name, *ops, reached=None):
+        return {"kind": "isolated", "targets": [name], "reached": [any(o["success"] for o in ops) if reached is None
+                                                                    else reached], "operations": list(ops)}
+    records = [alone("Ball", operation(True, False, reason="nothing held after the lift", held_at_close=True),
+                     operation(True, True)),
+               alone("Ball", reached=False),                   # never picked: too little of it in view
+               alone("Body", operation(True, True))]
+    m = isolated_figures(records)
+    assert (m["poses"], m["picks"], m["first_pick_success"], m["held"]) == (3, 3, round(1 / 3, 4), round(2 / 3, 4))
+    ball = m["classes"]["Ball"]
+    assert ball["first_pick_success"] == 0.0 and ball["held"] == 0.5 and ball["failure_tally"]["slipped"] == 1
+    assert m["held_ci95"] == wilson(2, 3)
+    assert isolated_figures([])["first_pick_success"] is None
