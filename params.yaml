@@ -300,8 +300,9 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
   isolated_poses: 3          # the grasp benchmark beside the episodes: every class of the test scenes alone in the
-                             # tray, dropped at this many seeded orientations and settled, picked by the geometric
-                             # planner from ground truth (per-class success, the gripper's limits); 0: off
+                             # tray at up to this many of its rest poses there (lying on the floor only; seeded
+                             # order), picked by the geometric planner from ground truth (per-class success, the
+                             # gripper's limits); 0: off
   cases:
     single: 6                # single-hop planning cases (paper 10)
     multi: 4                 # multi-hop planning cases (paper 10)

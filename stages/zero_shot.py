@@ -19,7 +19,7 @@ def main() -> None:
                            prefix="comparison.zero_shot")
     comparison = c.model_copy(update={"test_questions": z.test_questions, "random_questions": z.random_questions})
     result = baseline_flow(METHOD, paths.comparison_train, paths.qa_files(), paths.graph_dirs,
-                           params.ingest.documents_dir, align, comparison, params.scoring, params.seed)
+                           params.ingest.documents_dir, align, comparison, params.scoring, params.seed, chat=True)
     write_baseline(result, 0, paths.zero_shot, paths.zero_shot_report,
                    {"method": f"{METHOD}_zero_shot", "backbone": z.backbone.model_path,
                     "retrieval_tokens": c.retrieval_tokens, "max_answer_tokens": z.max_answer_tokens})

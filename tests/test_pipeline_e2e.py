@@ -275,10 +275,11 @@ def check_comparison(root: Path, params: dict) -> None:
     """Baselines, ablations and the report: every method gets figures, the markdown's plots exist."""
     report = json.loads((root / "reports" / "comparison.json").read_text())
     assert set(report["methods"]) == {"ours", "ours_budget", "text_triple", "text_triple_lora", "document",
-                                      "document_lora", "keyword_rule"}
+                                      "document_lora", "keyword_rule", "text_triple_zero_shot"}
     assert set(report["ablations"]) == set(params["comparison"]["ablations"])
     for name, m in report["methods"].items():
-        assert m["test"]["questions"] == params["comparison"]["test_questions"], name
+        sample = params["comparison"]["zero_shot" if name == "text_triple_zero_shot" else "test_questions"]
+        assert m["test"]["questions"] == (sample["test_questions"] if isinstance(sample, dict) else sample), name
         assert (m["test"]["context_tokens"] > 0) == (name != "keyword_rule"), name    # the rule reads no context
     assert set(report["against_rule"]) == {"test", "random", "handwritten"}
     methods = report["methods"]

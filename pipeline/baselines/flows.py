@@ -50,15 +50,15 @@ def context_window(model: TextQAModel) -> int:
 
 @stage_flow("baseline")
 def baseline_flow(method: str, train_path: str, qa_files: dict[str, str], graph_dirs: list[str], documents_dir: str,
-                  align: AlignParams, comparison: ComparisonParams, scoring: ScoringParams, seed: int
-                  ) -> BaselineResult:
+                  align: AlignParams, comparison: ComparisonParams, scoring: ScoringParams, seed: int,
+                  chat: bool = False) -> BaselineResult:
     """Train one baseline (align's backbone, decoder and optimiser; the comparison's budget)
-    and score it on each QA file's comparison sample."""
+    and score it on each QA file's comparison sample; ``chat``: the prompt as a chat turn."""
     logger = get_run_logger()
     start = time.perf_counter()
     graphs = graphs_by_id(graph_dirs)
     seed_torch(seed)
-    config = TextModelConfig.from_params(method, align, comparison)
+    config = TextModelConfig.from_params(method, align, comparison, chat)
     model = TextQAModel(config, open_backbone(align.backbone, align.device)).to(align.device)
     window = context_window(model)
     inputs = TextInputs(model.backbone.tokenizer, model.layout, config.source, comparison.retrieval_tokens, window,

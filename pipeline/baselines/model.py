@@ -1,9 +1,9 @@
 """The text-knowledge baselines' model: the same frozen backbone reading knowledge as text.
 
 For one question with prompt ids x (``[prefix] Knowledge/Document ... # Task ... # Question
-q [suffix]``, :mod:`pipeline.baselines.prompts`; a causal backbone with a chat template reads
-it as a user turn, :meth:`~pipeline.alignment.context.PromptLayout.chat_turn`) and the
-entities its knowledge mentions:
+q [suffix]``, :mod:`pipeline.baselines.prompts`; the zero-shot row's instruct model reads it
+as a user turn, :meth:`~pipeline.alignment.context.PromptLayout.chat_turn`) and the entities
+its knowledge mentions:
 
     h = Backbone(embed(x))                                            [L, H]  (frozen, or + LoRA)
     pointer   key(e) = mean over e's mention tokens of (h + embed(x)),
@@ -43,20 +43,22 @@ class TextModelConfig:
     lora_r: int
     lora_alpha: int
     lora_targets: tuple[str, ...]
+    chat: bool = False                # a causal backbone reads the prompt as a chat turn (the zero-shot row)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ConfigError(f"baseline method must be one of {METHODS}, got {self.method!r}")
 
     @classmethod
-    def from_params(cls, method: str, align: AlignParams, comparison: ComparisonParams) -> TextModelConfig:
+    def from_params(cls, method: str, align: AlignParams, comparison: ComparisonParams,
+                    chat: bool = False) -> TextModelConfig:
         """A baseline on align's decoder and answer length with the comparison's LoRA settings.
 
         Under align's program decoder the baselines keep the pointer (no program decoder is
         built over a text prompt's candidates): their rows are the paper's text baselines."""
         lora = comparison.lora
         decoder = "pointer" if align.decoder == "program" else align.decoder
-        return cls(method, decoder, align.max_answer_entities, lora.r, lora.alpha, tuple(lora.target_modules))
+        return cls(method, decoder, align.max_answer_entities, lora.r, lora.alpha, tuple(lora.target_modules), chat)
 
     @property
     def source(self) -> str:
@@ -111,9 +113,15 @@ class TextQAModel(nn.Module):
             add_lora(backbone, config.lora_r, config.lora_alpha, config.lora_targets)
         self.pointer = (PointerDecoder(backbone.hidden_size, config.max_answer_entities)
                         if config.decoder == "pointer" else None)
-        # a causal backbone reads the prompt as a user turn of its chat template, if it has one
-        self.layout = (PromptLayout.chat_turn(backbone.tokenizer) if backbone.kind == "causal"
-                       else PromptLayout.for_tokenizer(backbone.tokenizer, causal=False))
+        if config.chat and backbone.kind != "causal":
+            raise ConfigError("a chat-turn prompt needs a causal backbone (align.backbone.kind: causal)")
+        if config.chat and not getattr(backbone.tokenizer, "chat_template", None):
+            raise ConfigError("the backbone's tokenizer has no chat template for the chat-turn prompt "
+                              "(comparison.zero_shot.backbone: an instruct model)")
+        # the chat turn is the zero-shot row's (an instruct model prompted as one); every trained
+        # baseline keeps the bare layout our model reads, so the in-context lengths compare
+        self.layout = (PromptLayout.chat_turn(backbone.tokenizer) if config.chat
+                       else PromptLayout.for_tokenizer(backbone.tokenizer, backbone.kind == "causal"))
 
     @property
     def device(self) -> torch.device:

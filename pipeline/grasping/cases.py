@@ -147,7 +147,7 @@ def isolated_cases(scenes: list[dict], poses: int, seed: int) -> list[tuple[Plan
         order = np.random.default_rng([seed, zlib.crc32(name.encode())]).permutation(len(found))
         for k, i in enumerate(order[:poses]):
             scene, o = found[i]
-            annotation = {"scene": f"{scene['scene']}_{name}_alone", "family": scene["family"], "split": "test",
+            annotation = {"scene": f"{scene['scene']}_{name}_alone_{k}", "family": scene["family"], "split": "test",
                           "seed": scene["seed"], "objects": [{**o, "object": 0}], "on": []}
             out.append((PlanningCase(f"isolated_{name}_{k}", "isolated", "", scene["family"], (name,), name),
                         annotation))

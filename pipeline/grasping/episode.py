@@ -36,7 +36,8 @@ MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is abo
 REACH_CHECKS = 8        # best grasp candidates tested for a collision-free arm pose
 FLOOR_POINT_M = 0.001   # scene points lower than this are the tray floor
 SAME_SPOT_M = 0.015     # a mask centred this close to a failed pick is taken for the same object
-TELEPORT_SETTLE_S = 0.3  # simulated after a teleported removal, before the next picture (as after a pick)
+TELEPORT_SETTLE_S = 1.0  # simulated after a teleported removal, before the next picture (a pick's lift, move
+                         # and release give the pile a few seconds to settle)
 
 
 def capture(env) -> Observation:
@@ -238,7 +239,7 @@ class EpisodeRunner:
         where = None if percept is None else _centre(points, percept)
         operation.attempt = 0 if where is None else memory.attempts(where)
         if teleport:
-            self._teleport(operation, truth)
+            self._teleport(operation, truth, relation)
         else:
             self._pick(operation, points, observation, percept, truth)
         if not operation.success and where is not None:
@@ -265,11 +266,16 @@ class EpisodeRunner:
             self._settle(0.3)
             self.base.park(outcome.lifted)
 
-    def _teleport(self, operation: Operation, truth: int | None) -> None:
-        """The perfect grasp: the chosen object leaves the tray at once, the rest settles
-        (a mask over no object removes nothing)."""
+    def _teleport(self, operation: Operation, truth: int | None, relation: set[tuple[int, int]]) -> None:
+        """The perfect grasp: the chosen object leaves the tray at once, the rest settles. A
+        mask over no object removes nothing, and an object something lies on stays (no grasp
+        pulls it out from under them), so no planner reaches a buried target sooner than the
+        oracle's plan."""
         if truth is None or truth not in self.base.in_scene:
             operation.reason = "nothing under the mask"
+            return
+        if any(j == truth for _, j in relation):
+            operation.reason = "pinned under another object"
             return
         self.base.park(truth)
         self._settle(TELEPORT_SETTLE_S)

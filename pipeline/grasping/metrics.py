@@ -32,6 +32,7 @@ from pipeline.params.grasp import setting_name
 
 FAILURES = ("missed", "slipped", "blocked", "unreachable", "wrong object")
 UNREACHABLE = ("no reachable grasp", "no path to the pre-grasp", "no path down to the grasp")
+BLOCKED = ("no collision-free grasp", "pinned under another object")
 
 
 def _rate(numerator: int, denominator: int) -> float | None:
@@ -41,7 +42,8 @@ def _rate(numerator: int, denominator: int) -> float | None:
 def failure_kind(operation: dict) -> str:
     """Why a failed operation failed, one of :data:`FAILURES` ("" for a success):
 
-    - ``blocked``: no grasp fits between the neighbours (no collision-free candidate);
+    - ``blocked``: no grasp fits between the neighbours (no collision-free candidate), or
+      (the perfect executor) something lies on the object;
     - ``unreachable``: no arm pose or path reaches a grasp;
     - ``wrong object``: another object came up than the one under the mask;
     - ``slipped``: the fingers held the object once closed, and it was gone after the lift;
@@ -50,7 +52,7 @@ def failure_kind(operation: dict) -> str:
     if operation["success"]:
         return ""
     reason = operation["reason"]
-    if reason == "no collision-free grasp":
+    if reason in BLOCKED:
         return "blocked"
     if reason in UNREACHABLE:
         return "unreachable"

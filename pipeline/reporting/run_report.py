@@ -262,7 +262,8 @@ def grasp_section(r: ReportInputs) -> str:
              "", _table(["setting", "case kind", "episodes", "OPR", "decision OPR", "grasp success",
                          "target success", "avg steps (reached)", "avg steps (all)", "optimal steps"], rows)]
     if tallies:
-        names = list(next(iter(g["settings"].values()))["all"]["failure_tally"])
+        names = list(next(k["all"]["failure_tally"] for k in g["settings"].values()
+                          if (k.get("all") or {}).get("failure_tally")))
         parts += ["", "**Failed grasp operations**, by what went wrong (every failure counted once):", "",
                   _table(["setting", "operations", "failed", *names], tallies)]
     alone = g.get("isolated") or {}

@@ -15,11 +15,12 @@ from pipeline.errors import ConfigError, GraphError
 from tests.alignment.conftest import MINILM
 
 
-def build(method, backbone_dir, tiny_doc_text, decoder="pointer", budget=256, targets=("query", "value")):
+def build(method, backbone_dir, tiny_doc_text, decoder="pointer", budget=256, targets=("query", "value"),
+          chat=False):
     torch.manual_seed(0)
     kind = "causal" if decoder == "generate" else "encoder"
     model = TextQAModel(TextModelConfig(method, decoder, max_answer_entities=32, lora_r=8, lora_alpha=16,
-                                        lora_targets=targets),
+                                        lora_targets=targets, chat=chat),
                         load_backbone(str(backbone_dir), kind))
     inputs = TextInputs(model.backbone.tokenizer, model.layout, model.config.source, budget, 256, 0.88,
                         {"TX01S": tiny_doc_text})
@@ -140,11 +141,17 @@ def test_generate_frozen_trains_nothing_and_lora_generate_trains(tiny_llama_dir,
     assert curve[-1].loss < curve[0].loss
 
 
-def test_a_chat_model_reads_the_prompt_as_a_user_turn_and_answers_with_graph_entities(tiny_chat_llama_dir, tiny_qa,
+def test_a_chat_model_reads_the_prompt_as_a_user_turn_and_answers_with_graph_entities(tiny_chat_llama_dir,
+                                                                                      tiny_llama_dir, tiny_qa,
                                                                                       tiny_doc_text):
-    """The zero-shot row's path (stage zero_shot) on a tiny config model: frozen, generating."""
+    """The zero-shot row's path (stage zero_shot) on a tiny config model: frozen, generating;
+    a trained baseline on the same model keeps the bare layout, a model with no template is refused."""
     graph, _, _, records = tiny_qa
-    model, inputs = build("text_triple", tiny_chat_llama_dir, tiny_doc_text, decoder="generate")
+    bare, _ = build("text_triple", tiny_chat_llama_dir, tiny_doc_text, decoder="generate")
+    assert bare.layout.suffix == ()
+    with pytest.raises(ConfigError, match="no chat template"):
+        build("text_triple", tiny_llama_dir, tiny_doc_text, decoder="generate", chat=True)
+    model, inputs = build("text_triple", tiny_chat_llama_dir, tiny_doc_text, decoder="generate", chat=True)
     tokenizer = model.backbone.tokenizer
     assert model.trainable_count() == 0 and model.layout.suffix
     e = inputs.example(graph, records[0]["input"])

@@ -133,6 +133,7 @@ def test_every_failure_is_tallied_once_by_what_went_wrong():
     for kind, op in cases.items():
         assert failure_kind(op) == kind
     assert failure_kind(operation(True, True)) == ""
+    assert failure_kind(operation(False, False, reason="pinned under another object")) == "blocked"
     assert failure_kind({**operation(False, False, reason="nothing under the mask"), "truth": None}) == "missed"
     m = summarise_episodes([{"kind": "single", "reached": [False], "steps": [5], "optimal_steps": [1],
                              "operations": list(cases.values())}], budget=8)
@@ -195,8 +196,8 @@ def test_isolated_cases_put_each_test_class_alone_at_its_floor_rest_poses():
     # Spring_Seat lies on the body in both test scenes, the locknut on the seat in one; the
     # wrench is only in a training scene
     assert {name: len(a) for name, a in by_class.items()} == {"Locknut": 1, "Valve_Body": 2}
-    assert {a["scene"] for a in by_class["Valve_Body"]} == {"scene_0001_Valve_Body_alone",
-                                                            "scene_0002_Valve_Body_alone"}
+    assert {a["scene"][:10] for a in by_class["Valve_Body"]} == {"scene_0001", "scene_0002"}
+    assert by_class["Locknut"][0]["scene"] == "scene_0001_Locknut_alone_0"
     assert isolated_cases(SCENES, poses=2, seed=0) == cases and isolated_cases(SCENES, 0, 0) == []
 
 
