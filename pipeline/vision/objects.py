@@ -49,7 +49,7 @@ def build_objects(graphs: list[KnowledgeGraph], directory: Path) -> list[ObjectC
     """Write every graspable object's mesh and the catalogue into ``directory`` (exists)."""
     classes = []
     for class_id, (name, (kind, products)) in enumerate(graspable_objects(graphs).items()):
-        shape = build_shape(name, kind)
+        shape = build_shape(name, kind, tuple(products))
         collision, visual = f"{class_id:03d}_collision.obj", f"{class_id:03d}_visual.obj"
         object_mesh(shape.pieces).export(directory / collision)
         whole = trimesh.util.concatenate(shape.pieces)

@@ -5,7 +5,9 @@ returns a :class:`Shape`: convex pieces in millimetres (see ``primitives``), the
 family that was used and a material. Sizes come from the name where it carries them
 (``O-Ring_12x2``: 12 mm inside diameter, 2 mm cord; ``Cap_Screw_M8x30``; ``Hex_Key_5``;
 ``Open-End_Wrench_17``) and otherwise from typical sizes of that kind of hydraulic-valve
-part. A name no rule knows gets a stepped round part (parts) or a handled bar (tools).
+part. A tool no rule knows gets a handled bar; a part no rule knows is an error
+(:class:`ShapeRuleError`): a guessed shape would train the detector on a part it will never
+see, so :data:`RULES` gets a row for it.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.errors import AssemMateError
 from pipeline.vision import primitives as p
 from pipeline.vision.primitives import Pieces
 
@@ -393,12 +396,20 @@ RULES: list[tuple[str, str, str, Builder]] = [
 ]
 
 
-def build_shape(name: str, kind: str) -> Shape:
-    """The model of the graph entity ``name`` of type ``kind`` (``part`` or ``tool``)."""
+class ShapeRuleError(AssemMateError):
+    """A graspable part whose name no shape rule matches."""
+
+
+def build_shape(name: str, kind: str, products: tuple[str, ...] = ()) -> Shape:
+    """The model of the graph entity ``name`` of type ``kind`` (``part`` or ``tool``), used by
+    ``products`` (named in the error of a part no rule matches)."""
     key = name.lower()
     for pattern, family, material, builder in RULES:
         if re.search(pattern, key):
             return Shape(family, material, builder(name))
     if kind == "tool":
         return Shape("bar_tool", "blue_plastic", bar_tool(name))
-    return Shape("round_part", "steel", round_part(name))
+    used_by = f" of {', '.join(products)}" if products else ""
+    raise ShapeRuleError(f"part {name!r}{used_by} matches no shape rule: add a (pattern, family, material, "
+                         f"builder) row for it to RULES in pipeline/vision/shapes.py (round_part is the generic "
+                         f"stepped round part)")

@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 import trimesh
 
+from pipeline.io import atomic_directory
+from pipeline.vision import objects
 from pipeline.vision.catalogue import CatalogueError, graspable_objects, read_catalogue
 from pipeline.vision.objects import read_pieces
-from pipeline.vision.shapes import build_shape
+from pipeline.vision.shapes import ShapeRuleError, build_shape
 
 
 def test_every_graspable_part_and_tool_of_the_graphs_has_a_mesh(corpus_graphs, objects_dir):
@@ -63,10 +65,21 @@ def test_collision_meshes_are_convex_decompositions_and_visuals_watertight(objec
     ("Steel_Ball", "part", "ball"), ("Valve_Seat", "part", "seat"), ("Guide_Sleeve", "part", "sleeve"),
     ("Cap_Screw_M8x30", "part", "screw"), ("Valve_Body", "part", "body"), ("Hex_Key_5", "tool", "hex_key"),
     ("Open-End_Wrench_17", "tool", "open_end_wrench"), ("Beaker_250_ml", "tool", "beaker"),
-    ("O-Ring_Pick", "tool", "pick"), ("Something_New", "part", "round_part"), ("Gadget", "tool", "bar_tool"),
+    ("O-Ring_Pick", "tool", "pick"), ("Gadget", "tool", "bar_tool"),
 ])
 def test_shape_family_reads_as_the_object(name, kind, family):
     assert build_shape(name, kind).family == family
+
+
+def test_a_part_no_rule_knows_is_named_with_its_product_and_nothing_is_written(tmp_path, monkeypatch):
+    monkeypatch.setattr(objects, "graspable_objects", lambda graphs: {
+        "Beaker_250_ml": ("tool", ("CV01S",)), "Flux_Capacitor": ("part", ("CV99X", "CV98X"))})
+    with pytest.raises(ShapeRuleError) as e, atomic_directory(tmp_path / "objects") as tmp:
+        objects.build_objects([], tmp)
+    assert str(e.value) == ("part 'Flux_Capacitor' of CV99X, CV98X matches no shape rule: add a (pattern, family, "
+                            "material, builder) row for it to RULES in pipeline/vision/shapes.py (round_part is "
+                            "the generic stepped round part)")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_sizes_come_from_the_name():
