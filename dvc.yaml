@@ -822,6 +822,9 @@ stages:
       - pipeline/encoders/__init__.py
       - pipeline/encoders/choices.py
       - pipeline/errors.py
+      - pipeline/graphs/__init__.py
+      - pipeline/graphs/graph.py
+      - pipeline/graphs/schema.py
       - pipeline/grasping/__init__.py
       - pipeline/grasping/choices.py
       - pipeline/io.py
@@ -829,11 +832,13 @@ stages:
       - pipeline/params
       - pipeline/progress.py
       - pipeline/vision/__init__.py
+      - pipeline/vision/catalogue.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_base.py
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
       - pipeline/vision/offline.py
+      - ${paths.objects}
       - ${paths.scenes}
     params:
       - seed

@@ -272,6 +272,14 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
   lr0: 0.002
   mosaic: 1.0                # mosaic augmentation probability
   close_mosaic: 3            # last epochs without mosaic
+  augment:                   # augmentation for a camera looking down on a tray (ultralytics' defaults are
+                             # for upright photos: no rotation or vertical flip, zoom +-50 %)
+    degrees: 180             # random rotation +- (a top view has no up)
+    flipud: 0.5              # vertical flip probability
+    fliplr: 0.5              # horizontal flip probability
+    scale: 0.15              # zoom gain +- (the camera height varies +-8 %; 0.5 shrinks an 8 mm ball below a stride)
+    translate: 0.1           # shift, a share of the image
+  small_part_mm: 20          # parts shorter than this (longest side) are scored apart: small-part mask mAP50
   device: cpu                # cpu | cuda[:N]
   init: scratch              # scratch: from the yaml (or weights) | base: fine-tune the promoted detector, its
                              # classes carried over by name (new classes start fresh; docs/add-a-product.md)
@@ -296,7 +304,9 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   executors: [physical, teleport]        # physical: the Panda grasps | teleport: the chosen object is removed
                              # without a grasp, so planning and perception are scored apart from grasping (the
                              # oracle is at 100 % OPR there by construction); every setting runs under each
-  detector_conf: 0.25        # detections below this confidence are ignored
+  detector_conf: 0.25        # detections below this confidence are ignored ...
+  target_conf: 0.05          # ... except the target's most confident one down to this, when none reaches it
+                             # (target-aware perception; null: off)
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
   isolated_poses: 3          # the grasp benchmark beside the episodes: every class of the test scenes alone in the

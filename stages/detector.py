@@ -1,7 +1,8 @@
 """DVC stage `detector`: data/scenes/yolo -> models/detector/ (YOLO11-seg weights as
 safetensors + detector.json), reports/detector.json (box and mask mAP on the held-out
-scenes, per class), the training curve reports/detector_curve.csv and detection examples
-in reports/detector/."""
+scenes, per class and over small parts), the training curve reports/detector_curve.csv,
+and in reports/detector/ detection examples, the confusion matrix and a batch of test
+images with predicted and true masks."""
 
 import csv
 import io
@@ -10,7 +11,7 @@ from pathlib import Path
 from pipeline.io import atomic_directory, atomic_write_json, atomic_write_text
 from pipeline.orchestration import run_stage
 from pipeline.params import load_params
-from pipeline.vision.detector_flow import detector_flow, write_detection_examples
+from pipeline.vision.detector_flow import copy_plots, detector_flow, write_detection_examples
 
 RUN_DIR = ".cache/ultralytics/runs/detector"   # ultralytics' scratch run (checkpoints, csv)
 CURVE_COLUMNS = {"epoch": "epoch", "train/box_loss": "box_loss", "train/seg_loss": "seg_loss",
@@ -24,8 +25,10 @@ def main() -> None:
     dataset = Path(paths.scenes) / "yolo"     # the YOLO dataset the scenes stage wrote
     # the model replaces the last one only once its examples are drawn
     with atomic_directory(paths.detector) as model, atomic_directory(paths.detector_examples) as examples:
-        result = detector_flow(str(dataset / "data.yaml"), params.detector, params.seed, RUN_DIR, str(model))
+        result = detector_flow(str(dataset / "data.yaml"), paths.objects, params.detector, params.seed, RUN_DIR,
+                               str(model))
         write_detection_examples(model, dataset, params.scenes.enhanced_examples, examples)
+        copy_plots(RUN_DIR, result.metrics["scored_split"], examples)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CURVE_COLUMNS.values())

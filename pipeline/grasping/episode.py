@@ -27,7 +27,7 @@ from pipeline.grasping.cases import PlanningCase
 from pipeline.grasping.execution import Executor
 from pipeline.grasping.grasp_pose import GraspPose, grasp_candidates
 from pipeline.grasping.occlusion import blockers, optimal_next
-from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts
+from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts, target_seen
 from pipeline.grasping.planners import Planner, PlanningState
 from pipeline.grasping.task import CAMERA
 from pipeline.params.grasp import GraspParams
@@ -57,7 +57,7 @@ def capture(env) -> Observation:
         if sid < len(lookup):
             lookup[sid] = k
     return Observation(rgb=images["rgb"][0].cpu().numpy(),
-                       depth_m=images["depth"][0, ..., 0].cpu().numpy().astype(np.float32) / 1000.0,
+                       depth_m=images["depth"][0, ..., 0].cpu().numpy().astype(np.float32),   # metres
                        intrinsic=params["intrinsic_cv"][0].cpu().numpy().astype(np.float64),
                        cam2world=np.linalg.inv(extrinsic), segmentation=lookup[raw])
 
@@ -77,6 +77,8 @@ class Operation:
     truth_id: int | None = None  # the simulated object's index (copies of a class told apart)
     attempt: int = 0             # failed picks at this spot before this one (0: a new decision)
     held_at_close: bool | None = None   # the fingers held it once closed (physical picks that closed)
+    target_visible: bool | None = None  # a copy of the target showed in the frame (simulator's segmentation)
+    target_found: bool | None = None    # a percept of the target's class lay over a visible copy
 
     def record(self) -> dict:
         return dict(self.__dict__)
@@ -166,9 +168,10 @@ class EpisodeRunner:
         for _ in range(int(round(seconds * self.params.control_hz))):
             self.env.step(np.hstack([qpos, self.executor.solver.gripper_state]))
 
-    def _percepts(self, observation: Observation, perception: str) -> list[Percept]:
+    def _percepts(self, observation: Observation, perception: str, target: str) -> list[Percept]:
         if perception == "detector":
-            return detector_percepts(observation, self.detector, self.params.detector_conf, MIN_PIXELS)
+            return detector_percepts(observation, self.detector, self.params.detector_conf, MIN_PIXELS, target,
+                                     self.params.target_conf)
         return ground_truth_percepts(observation, self.base.names, MIN_PIXELS)
 
     def _tidy(self) -> None:
@@ -219,10 +222,11 @@ class EpisodeRunner:
         without a grasp); None when the planner has no choice."""
         observation = capture(self.env)
         points = observation.points()
-        percepts = [p for p in self._percepts(observation, perception)
-                    if memory.attempts(_centre(points, p)) < self.params.max_attempts_per_object]
+        seen = self._percepts(observation, perception, target)
+        percepts = [p for p in seen if memory.attempts(_centre(points, p)) < self.params.max_attempts_per_object]
         relation = set(self.base.support())           # the simulator's truth, for scoring and the oracle
         copies = self._copies(target)
+        visible, found = target_seen(observation, seen, target, copies, MIN_PIXELS)
         state = PlanningState(observation, percepts, target, points[..., 2], relation,
                               {k: self.base.height(k) for k in self.base.in_scene},
                               {k: self.base.names[k] for k in self.base.in_scene}, unseen_ok=teleport)
@@ -235,7 +239,7 @@ class EpisodeRunner:
         operation = Operation(target, label, None if truth is None else self.base.names[truth],
                               truth is not None and truth in optimal_next(relation, copies),
                               False, None, "", choice.fallback, min(len(blockers(relation, t)) for t in copies), 0,
-                              truth_id=truth)
+                              truth_id=truth, target_visible=visible, target_found=found)
         where = None if percept is None else _centre(points, percept)
         operation.attempt = 0 if where is None else memory.attempts(where)
         if teleport:

@@ -19,7 +19,7 @@ import numpy as np
 import sapien
 
 from pipeline.grasping.grasp_pose import GraspPose
-from pipeline.vision.scene import MM, tray_boxes
+from pipeline.vision.world import MM, tray_boxes
 
 PRE_GRASP_M = 0.08     # above the grasp, along the approach
 REFINE_STEPS = 8      # control steps at the grasp pose before closing (millimetre parts need the precision)

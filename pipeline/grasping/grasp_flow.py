@@ -154,7 +154,7 @@ class GraspResult:
 def _flat(summary: dict) -> dict:
     """The headline figures as flat keys (``geometric/ground_truth/single/opr``,
     ``oracle/ground_truth@teleport/multi/opr``)."""
-    keep = ("opr", "opr_decision", "avg_steps", "avg_steps_all", "grasp_success", "target_success")
+    keep = ("opr", "opr_decision", "avg_steps", "avg_steps_all", "grasp_success", "target_success", "target_recall")
     return {f"{setting}/{kind}/{k}": v[k] for setting, kinds in summary.items()
             for kind, v in kinds.items() if kind != "all" for k in keep}
 
@@ -182,6 +182,11 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     specs += [EpisodeSpec(case, annotation["scene"], "geometric", "ground_truth", "physical", 0, False, annotation)
               for case, annotation in alone]
     use_detector = "detector" in params.perception
+    if use_detector:
+        from pipeline.vision.detector import check_detector_classes
+
+        check_detector_classes(detector_dir, {c.name for c in classes},
+                               {o["name"] for a in annotations if a["split"] == "test" for o in a["objects"]})
     chunks = [specs[i::params.workers * 3] for i in range(min(len(specs), params.workers * 3))]
     logger.info("%d cases (%d single-hop, %d multi-hop) and %d isolated grasps -> %d episodes in %d tasks on %s",
                 len(cases), sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases),

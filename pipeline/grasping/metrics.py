@@ -11,6 +11,9 @@ every grasp operation and target of its episodes (DESIGN.md):
   (``max_grasps_per_target``), so a planner that gives up early cannot look better;
 - ``grasp_success``: operations whose chosen object was then held / all operations;
 - ``target_success``: targets reached / all targets;
+- ``target_recall``: operations whose frame showed a copy of the target (the simulator's
+  segmentation) and whose percepts named one / operations whose frame showed one: what the
+  perception lets the planner see of what it looks for;
 - ``optimal_steps``: the shortest plan per target at its start (the scene's difficulty);
 - ``failure_tally``: every failed operation in one of :data:`FAILURES` (:func:`failure_kind`);
 - ``fallbacks``: ``mllm`` decisions that fell back to ``geometric``, by reason.
@@ -94,6 +97,8 @@ def summarise_episodes(records: list[dict], budget: int | None = None) -> dict:
                                        in zip(r["steps"], r["reached"], strict=True)] for r in records])
     _with_rate(out, "grasp_success", sum(o["success"] for o in operations), len(operations))
     _with_rate(out, "target_success", sum(reached for _, reached, _ in targets), len(targets))
+    visible = [o for o in operations if o.get("target_visible")]
+    _with_rate(out, "target_recall", sum(bool(o.get("target_found")) for o in visible), len(visible))
     out.update({
         "optimal_steps": round(float(np.mean([o for _, _, o in targets])), 3) if targets else None,
         "failure_tally": {kind: tally.get(kind, 0) for kind in FAILURES},

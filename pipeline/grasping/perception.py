@@ -82,17 +82,38 @@ def ground_truth_percepts(observation: Observation, names: list[str], min_pixels
     return [Percept(names[k], label, mask, 1.0, k) for (k, mask), label in zip(found, labels, strict=True)]
 
 
-def detector_percepts(observation: Observation, detector, conf: float, min_pixels: int) -> list[Percept]:
-    """The detector's masks (``detector`` is a :class:`pipeline.vision.detector.Detector`),
-    most confident first; a mask mostly inside a more confident one is dropped (the same
-    object seen twice)."""
-    detections = sorted(detector.detect(observation.rgb[..., ::-1].copy(), conf=conf), key=lambda d: -d.confidence)
+def detector_percepts(observation: Observation, detector, conf: float, min_pixels: int, target: str | None = None,
+                      target_conf: float | None = None) -> list[Percept]:
+    """The detector's masks (``detector`` is a :class:`pipeline.vision.detector.Detector`)
+    at confidence ``conf`` or more, most confident first; a mask mostly inside a more
+    confident one is dropped (the same object seen twice).
+
+    Target-aware: when no mask of the ``target`` class reaches ``conf``, its most confident
+    mask down to ``target_conf`` is kept too, and replaces the kept masks it mostly covers
+    (the same object, taken for another class)."""
+    floor = conf if target is None or target_conf is None else min(conf, target_conf)
+    detections = sorted(detector.detect(observation.rgb[..., ::-1].copy(), conf=floor), key=lambda d: -d.confidence)
     kept = []
     for d in detections:
         area = int(d.mask.sum())
-        if area < min_pixels or any((d.mask & k.mask).sum() > 0.5 * area for k in kept):
+        if d.confidence < conf or area < min_pixels or any((d.mask & k.mask).sum() > 0.5 * area for k in kept):
             continue
         kept.append(d)
+    if target is not None and not any(d.name == target for d in kept):
+        weak = next((d for d in detections if d.name == target and d.mask.sum() >= min_pixels), None)
+        if weak is not None:
+            area = int(weak.mask.sum())
+            kept = [k for k in kept if (weak.mask & k.mask).sum() <= 0.5 * min(area, int(k.mask.sum()))] + [weak]
     labels = _labels([d.name for d in kept])
     return [Percept(d.name, label, d.mask, d.confidence, _truth(d.mask, observation.segmentation))
             for d, label in zip(kept, labels, strict=True)]
+
+
+def target_seen(observation: Observation, percepts: list[Percept], target: str, copies: list[int],
+                min_pixels: int) -> tuple[bool, bool]:
+    """``(visible, found)`` for the ``target`` class whose scene objects are ``copies``: a
+    copy shows at least ``min_pixels`` pixels in the simulator's segmentation of the frame;
+    a percept named ``target`` lies over a visible copy. Target recall is found / visible."""
+    seg = observation.segmentation
+    visible = {k for k in copies if int((seg == k).sum()) >= min_pixels}
+    return bool(visible), any(p.name == target and p.truth in visible for p in percepts)

@@ -12,8 +12,10 @@ its configuration at the top (:class:`BinPickConfig`), the scene built in
 A reconfiguring reset builds the scene afresh (about 0.25 s; the renderer's shaders are
 compiled once a process), so an episode never depends on what the process simulated
 before. Every object comes from the catalogue's meshes (collision: one convex shape per
-piece; visual: the render mesh) at its settled pose (the annotation's mesh-frame pose,
-same tray, same floor height).
+piece; visual: the render mesh) at its settled pose (the annotation's mesh-frame pose).
+Tray, floor, materials, the scene's colours, its light, the camera's shader (float depth)
+and the inside-the-tray rule are the scenes stage's, from :mod:`pipeline.vision.world`:
+the detector sees in the grasp loop the world it was trained on.
 
 World frame as in the scenes stage: z up, tray floor top at z = 0, tray centred on the
 origin with its length along x; the robot stands at ``robot_base_xyz_m`` facing +x.
@@ -30,6 +32,7 @@ import sapien
 import torch
 from mani_skill.agents.robots import Panda
 from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.render.shaders import ShaderConfig
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
 from mani_skill.utils.registration import register_env
@@ -37,14 +40,22 @@ from mani_skill.utils.structs.types import SceneConfig, SimConfig
 
 from pipeline.grasping.choices import ROBOTS
 from pipeline.params.grasp import GraspParams
-from pipeline.params.vision import ScenesParams
+from pipeline.params.vision import LightingParams, ScenesParams
+from pipeline.vision import world
 from pipeline.vision.catalogue import ObjectClass
-from pipeline.vision.scene import MM, TRAY_THICKNESS, support_pairs, tray_boxes
+from pipeline.vision.scene import support_pairs
 from pipeline.vision.shapes import MATERIALS
 
 ENV_ID = "AssemMateBinPick-v1"
 CAMERA = "scene_camera"
 PARK_X = 5.0   # m: unused scene objects rest on the floor out here, out of reach and of view
+# the world's shader with depth in metres as float32 (ManiSkill's own "default" config rounds it to int16 mm)
+FLOAT_DEPTH_SHADER = ShaderConfig(
+    shader_pack=world.SHADER,
+    texture_names={"Color": ["rgb"], "Position": ["position", "depth"], "Segmentation": ["segmentation"]},
+    texture_transforms={"Color": lambda data: {"rgb": (data[..., :3].clamp(0, 1) * 255).to(torch.uint8)},
+                        "Position": lambda data: {"position": data[..., :3], "depth": -data[..., [2]]},
+                        "Segmentation": lambda data: {"segmentation": data[..., 1][..., None]}})
 
 
 @dataclass(frozen=True)
@@ -65,6 +76,8 @@ class BinPickConfig:
     contact_offset_mm: float
     support_normal_deg: float
     colour_jitter: float
+    lighting: LightingParams
+    shadows: bool
 
     @classmethod
     def from_params(cls, classes: Iterable[ObjectClass], objects_dir: str, scenes: ScenesParams,
@@ -75,7 +88,8 @@ class BinPickConfig:
                    image_size=(scenes.image_width, scenes.image_height), fovy_deg=scenes.camera.fovy_deg,
                    camera_height_m=grasp.camera_height_m, robot_base_xyz_m=tuple(grasp.robot_base_xyz_m),
                    sim_hz=grasp.sim_hz, control_hz=grasp.control_hz, contact_offset_mm=grasp.contact_offset_mm,
-                   support_normal_deg=scenes.support_normal_deg, colour_jitter=scenes.colour_jitter)
+                   support_normal_deg=scenes.support_normal_deg, colour_jitter=scenes.colour_jitter,
+                   lighting=scenes.lighting, shadows=scenes.shadows)
 
 
 @register_env(ENV_ID, max_episode_steps=1_000_000)
@@ -94,14 +108,15 @@ class BinPickEnv(BaseEnv):
         self.objects: list = []               # its actors, one per object with a pose
         self.names: list[str] = []            # their class names
         self.in_scene: list[int] = []         # the objects still in the tray
-        self._rng = np.random.default_rng(0)
+        self.look: world.SceneLook | None = None     # the loaded scene's colours
+        self.light: world.Light | None = None        # and light
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     # ---- configuration ------------------------------------------------------------
     @property
     def _default_sim_config(self) -> SimConfig:
         return SimConfig(sim_freq=self.config.sim_hz, control_freq=self.config.control_hz,
-                         scene_config=SceneConfig(contact_offset=self.config.contact_offset_mm * MM,
+                         scene_config=SceneConfig(contact_offset=self.config.contact_offset_mm * world.MM,
                                                   enable_enhanced_determinism=True))
 
     @property
@@ -109,8 +124,8 @@ class BinPickEnv(BaseEnv):
         width, height = self.config.image_size
         pose = sapien_utils.look_at(eye=[0.0, 0.0, self.config.camera_height_m], target=[0.0, 0.0, 0.0],
                                     up=[0.0, 1.0, 0.0])   # image rows along y, as in the scenes stage
-        return [CameraConfig(CAMERA, pose=pose, width=width, height=height,
-                             fov=np.deg2rad(self.config.fovy_deg), near=0.05, far=3.0)]
+        return [CameraConfig(CAMERA, pose=pose, width=width, height=height, fov=np.deg2rad(self.config.fovy_deg),
+                             near=world.CAMERA_NEAR_M, far=world.CAMERA_FAR_M, shader_config=FLOAT_DEPTH_SHADER)]
 
     @property
     def _default_human_render_camera_configs(self) -> CameraConfig:
@@ -122,40 +137,45 @@ class BinPickEnv(BaseEnv):
 
     # ---- building -----------------------------------------------------------------
     def _load_scene(self, options: dict) -> None:
-        from mani_skill.utils.building.ground import build_ground
-
-        build_ground(self.scene, altitude=-TRAY_THICKNESS)
-        tray = self.scene.create_actor_builder()
-        material = sapien.render.RenderMaterial(base_color=[0.45, 0.5, 0.55, 1.0], roughness=0.8)
-        for half, centre in tray_boxes(list(self.config.tray_mm)):
-            tray.add_box_collision(sapien.Pose(centre), half_size=half)
-            tray.add_box_visual(sapien.Pose(centre), half_size=half, material=material)
+        self.annotation = options.get("scene")
+        records = (self.annotation or {}).get("objects", [])
+        by_name = {c.name: c for c in self.config.classes}
+        unknown = [r["name"] for r in records if r["name"] not in by_name]
+        if unknown:
+            raise ValueError(f"{ENV_ID}: {self.annotation.get('scene')}: {unknown[0]} is not in the catalogue")
+        seed = int((self.annotation or {}).get("seed", 0))
+        self.look = world.SceneLook.draw(seed, [by_name[r["name"]] for r in records], self.config.colour_jitter)
+        floor = world.build_floor(self.scene.create_actor_builder(), self.look.floor, collision=True)
+        floor.initial_pose = sapien.Pose()
+        floor.build_static(name="ground")
+        tray = world.build_tray(self.scene.create_actor_builder(), self.config.tray_mm, self.look.tray, collision=True)
         tray.initial_pose = sapien.Pose()
         self.tray = tray.build_static(name="tray")
-        self.tray_material = material
 
-        self.annotation = options.get("scene")
         self.objects, self.names = [], []
-        if self.annotation is None:
-            return                              # the constructor's first reset: an empty tray
-        by_name = {c.name: c for c in self.config.classes}
         directory = Path(self.config.objects_dir)
-        friction = sapien.physx.PhysxMaterial(static_friction=0.8, dynamic_friction=0.6, restitution=0.0)
-        for record in self.annotation["objects"]:
+        for k, record in enumerate(records):
             if record["pose"] is None:
                 continue                        # it left the tray while the scene settled
-            c = by_name.get(record["name"])
-            if c is None:
-                raise ValueError(f"{ENV_ID}: {self.annotation.get('scene')}: {record['name']} is not in the catalogue")
-            base, density = MATERIALS[c.material]
+            c = by_name[record["name"]]
             builder = self.scene.create_actor_builder()
             builder.add_multiple_convex_collisions_from_file(str(directory / c.collision_mesh),
-                                                             material=friction, density=density)
-            builder.add_visual_from_file(str(directory / c.visual_mesh),
-                                         material=sapien.render.RenderMaterial(base_color=[*base, 1.0]))
+                                                             material=world.physics_material(),
+                                                             density=MATERIALS[c.material][1])
+            builder.add_visual_from_file(str(directory / c.visual_mesh), material=self.look.objects[k].material())
             builder.initial_pose = sapien.Pose(record["pose"][:3], record["pose"][3:])
             self.objects.append(builder.build(name=f"{len(self.objects)}:{c.name}"))
             self.names.append(c.name)
+
+    def _load_lighting(self, options: dict) -> None:
+        """The scene's light, drawn from its seed as the scenes stage draws a view's."""
+        seed = int((self.annotation or {}).get("seed", 0))
+        self.light = world.Light.draw(np.random.default_rng([seed, 3]), self.config.lighting)
+        self.scene.set_ambient_light([self.light.ambient] * 3)
+        half = max(self.config.tray_mm) * world.MM   # the shadow map covers the tray (as the scenes stage's)
+        self.scene.add_directional_light(list(self.light.direction), [self.light.intensity] * 3,
+                                         shadow=self.config.shadows, position=[0, 0, 1], shadow_scale=half,
+                                         shadow_near=-1.0, shadow_far=1.0, shadow_map_size=1024)
 
     def _park_pose(self, k: int) -> sapien.Pose:
         return sapien.Pose([PARK_X + 0.4 * (k % 8), 0.4 * (k // 8), 0.2])
@@ -168,28 +188,12 @@ class BinPickEnv(BaseEnv):
         records = [r for r in (self.annotation or {}).get("objects", []) if r["pose"] is not None]
         for k, record in enumerate(records):
             self._place(k, sapien.Pose(record["pose"][:3], record["pose"][3:]))
-        self._rng = np.random.default_rng(int((self.annotation or {}).get("seed", 0)))
-        self._colour_scene()
 
     def _place(self, k: int, pose: sapien.Pose) -> None:
         actor = self.objects[k]
         actor.set_pose(pose)
         actor.set_linear_velocity(torch.zeros(1, 3))
         actor.set_angular_velocity(torch.zeros(1, 3))
-
-    def _colour_scene(self) -> None:
-        """Object colours jittered per scene (as the scenes stage renders them) and a random
-        tray colour, so the detector sees what it was trained on."""
-        jitter = self.config.colour_jitter
-        by_name = {c.name: c for c in self.config.classes}
-        for k in self.in_scene:
-            base, _ = MATERIALS[by_name[self.names[k]].material]
-            colour = np.clip(np.asarray(base) + self._rng.uniform(-jitter, jitter, size=3), 0, 1)
-            for part in self.objects[k]._objs:
-                for body in part.find_component_by_type(sapien.render.RenderBodyComponent).render_shapes:
-                    for mesh in _meshes(body):
-                        mesh.material.set_base_color([*colour, 1.0])
-        self.tray_material.set_base_color([*self._rng.uniform(0.15, 0.85, size=3), 1.0])
 
     def park(self, k: int) -> None:
         """Move object ``k`` off stage (placed outside the tray: out of the scene)."""
@@ -210,10 +214,8 @@ class BinPickEnv(BaseEnv):
         return float(self.centre_of_mass(k)[2])
 
     def inside_tray(self, k: int) -> bool:
-        """Whether object ``k``'s centre of mass is over the tray, below its walls' top."""
-        length, width, wall = (x * MM for x in self.config.tray_mm)
-        x, y, z = self.centre_of_mass(k).tolist()
-        return abs(x) < length / 2 + 0.01 and abs(y) < width / 2 + 0.01 and z < wall + 0.02
+        """Whether object ``k`` lies in the tray (the world's rule, on its centre of mass)."""
+        return world.inside_tray(self.centre_of_mass(k), self.config.tray_mm)
 
     def support(self) -> list[tuple[int, int]]:
         """``(i, j)``: scene object i (object index) lies on scene object j, from the current
@@ -243,9 +245,3 @@ def make_env(config: BinPickConfig, sim_backend: str, human_render: bool = False
     return gym.make(ENV_ID, config=config, obs_mode="none", reward_mode="none", control_mode="pd_joint_pos",
                     sim_backend=sim_backend, render_backend="sapien_cpu" if sim_backend == "physx_cpu" else "gpu",
                     render_mode="rgb_array" if human_render else None)
-
-
-def _meshes(render_shape) -> list:
-    """The render parts of a render shape (a loaded file has one part a sub-mesh)."""
-    parts = getattr(render_shape, "parts", None)
-    return list(parts) if parts else [render_shape]

@@ -76,7 +76,8 @@ class GraspParams(Section):
     planners: Annotated[list[Literal[PLANNERS]], Field(min_length=1)]
     executors: Annotated[list[Literal[EXECUTORS]], Field(min_length=1)]   # physical: the arm grasps | teleport:
                                        # the chosen object is removed without a grasp (planning apart from grasping)
-    detector_conf: Annotated[float, Field(gt=0, lt=1)]   # detections below this confidence are ignored
+    detector_conf: Annotated[float, Field(gt=0, lt=1)]   # detections below this confidence are ignored ...
+    target_conf: Annotated[float, Field(gt=0, lt=1)] | None   # ... but the target's best one down to this (null: off)
     max_grasps_per_target: Annotated[int, Field(ge=1)]   # grasps a target may take before it is not reached
     max_attempts_per_object: Annotated[int, Field(ge=1)]  # failed picks at one spot before giving it up
     isolated_poses: Annotated[int, Field(ge=0)]   # the isolated-grasp benchmark: rest poses a class alone (0: off)
@@ -95,6 +96,9 @@ class GraspParams(Section):
             values = getattr(self, key)
             if len(set(values)) < len(values):
                 raise FieldError(key, f"names a value more than once, got {values}")
+        if self.target_conf is not None and self.target_conf >= self.detector_conf:
+            raise FieldError("target_conf", f"must be below detector_conf ({self.detector_conf}), got "
+                                            f"{self.target_conf}")
         if "mllm" in self.planners and self.mllm.endpoint is None:
             raise FieldError("mllm.endpoint", "must be set when planners lists mllm, got None")
         return self

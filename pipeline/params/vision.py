@@ -79,6 +79,16 @@ class DetectorBaseParams(Section):
     md5: Md5 | None                    # its md5, printed by promote; init base needs it
 
 
+class AugmentParams(Section):
+    """ultralytics' training augmentation, fit for a camera looking down on a tray."""
+
+    degrees: Annotated[float, Field(ge=0, le=180)]      # random rotation +- (a top view has no up)
+    flipud: Annotated[float, Field(ge=0, le=1)]         # vertical flip probability
+    fliplr: Annotated[float, Field(ge=0, le=1)]         # horizontal flip probability
+    scale: Annotated[float, Field(ge=0, lt=1)]          # zoom gain +- (0.5 shrinks an 8 mm ball below a stride)
+    translate: Annotated[float, Field(ge=0, le=0.5)]    # shift, a share of the image
+
+
 class DetectorParams(Section):
     model: Annotated[str, rule(lambda v: v.endswith(".yaml"), "an ultralytics model yaml (yolo11n-seg.yaml)")]
     weights: str | None                # a local .pt to fine-tune from (never downloaded); null: from scratch
@@ -93,6 +103,8 @@ class DetectorParams(Section):
     lr0: Annotated[float, Field(gt=0)]
     mosaic: Annotated[float, Field(ge=0, le=1)]    # mosaic augmentation probability
     close_mosaic: int                              # last epochs without mosaic
+    augment: AugmentParams
+    small_part_mm: Annotated[float, Field(gt=0)]   # a part this small (longest side) counts in the small-part mAP
     device: Device
     init: Literal[INITS]               # scratch: from the yaml (or weights) | base: from the promoted detector
     base: DetectorBaseParams

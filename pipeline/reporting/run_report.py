@@ -64,6 +64,8 @@ def example_images(reports: Path, dirs: dict[str, str | Path] | None = None) -> 
     return {"enhanced": sorted(where["scenes"].glob("enhanced_*.png")),
             "scene": sorted(where["scenes"].glob("example_*.png")),
             "detected": sorted(where["detector"].glob("detected_*.png")),
+            "confusion": sorted(where["detector"].glob("confusion_matrix.png")),
+            "predicted": sorted(where["detector"].glob("test_predictions.jpg")),
             "strips": sorted(where["grasp"].glob("*.png"))}
 
 
@@ -208,7 +210,7 @@ def comparison_section(r: ReportInputs) -> str:
 def vision_section(r: ReportInputs) -> str:
     scenes, det = r.files["scenes"], r.files["detector"]
     splits = [[name, s.get("box_map50"), s.get("box_map50_95"), s.get("mask_map50"), s.get("mask_map50_95"),
-               s.get("classes_scored")] for name, s in det.get("splits", {}).items()]
+               s.get("small_mask_map50"), s.get("classes_scored")] for name, s in det.get("splits", {}).items()]
     parts = ["## Scenes and detector",
              f"{scenes.get('scenes')} SAPIEN scenes, {scenes.get('images')} images "
              f"({', '.join(f'{k} {v}' for k, v in scenes.get('images_by_split', {}).items())}), "
@@ -216,13 +218,24 @@ def vision_section(r: ReportInputs) -> str:
              f"{scenes.get('images_per_second')} images a second on {scenes.get('workers_seen')} workers.",
              "",
              f"YOLO11 segmentation (`{det['model']}`, {det['epochs']} epochs at {det['imgsz']} px on {det['device']}, "
-             f"{_duration(det['train_seconds'])} of training); scored split: {det['scored_split']}.",
-             "", _table(["split", "box mAP50", "box mAP50-95", "mask mAP50", "mask mAP50-95", "classes"], splits)]
+             f"{_duration(det['train_seconds'])} of training); scored split: {det['scored_split']}. Small parts: "
+             f"shorter than {det.get('small_part_mm', '–')} mm.",
+             "", _table(["split", "box mAP50", "box mAP50-95", "mask mAP50", "mask mAP50-95", "small-part mask mAP50",
+                         "classes"], splits)]
+    scored = det.get("splits", {}).get(det["scored_split"], {})
+    small = set(scored.get("small_classes", []))
+    classes = [[name, "yes" if name in small else "", c["box_map50"], c["mask_map50"], c["mask_map50_95"]]
+               for name, c in sorted(scored.get("per_class", {}).items(), key=lambda kv: -kv[1]["mask_map50"])]
+    if classes:
+        parts += ["", f"**Per class** ({det['scored_split']} split, best first):", "",
+                  _table(["class", "small", "box mAP50", "mask mAP50", "mask mAP50-95"], classes)]
     imgs = r.images
     for key, alt in (("enhanced", "an enhanced scene image"), ("scene", "a rendered scene (colours: instances)"),
-                     ("detected", "detections on a held-out image")):
+                     ("detected", "detections on a held-out image"),
+                     ("confusion", "the confusion matrix on the scored split (normalised by true class)"),
+                     ("predicted", "predicted masks on a batch of the scored split")):
         if imgs.get(key):
-            parts += ["", f"**{alt.capitalize()}**", "", _image(imgs[key][0], r.reports, alt)]
+            parts += ["", f"**{alt[0].upper() + alt[1:]}**", "", _image(imgs[key][0], r.reports, alt)]
     return "\n".join(parts)
 
 
@@ -244,7 +257,8 @@ def grasp_section(r: ReportInputs) -> str:
             m = kinds.get(kind)
             if m:
                 rows.append([setting, kind, m["episodes"], _ci(m, "opr"), _ci(m, "opr_decision"),
-                             _ci(m, "grasp_success"), _ci(m, "target_success"), _ci(m, "avg_steps", False),
+                             _ci(m, "grasp_success"), _ci(m, "target_success"), _ci(m, "target_recall"),
+                             _ci(m, "avg_steps", False),
                              _ci(m, "avg_steps_all", False), m.get("optimal_steps")])
         tally = (kinds.get("all") or {}).get("failure_tally")
         if tally is not None:
@@ -254,13 +268,16 @@ def grasp_section(r: ReportInputs) -> str:
              f"Robot {g['robot']} in ManiSkill ({g['sim_backend']}), {g['runs_per_case']} runs a case, "
              f"{len(g['cases'])} planning cases from the QA answers; {_duration(g['seconds'])} in all. "
              "OPR: grasp operations that lie on an optimal removal plan / all grasp operations (DESIGN.md); "
-             "decision OPR: the same over each spot's first pick (retries left out). Steps: grasp operations a "
+             "decision OPR: the same over each spot's first pick (retries left out). Target recall: picks whose frame "
+             "showed the target (the simulator's segmentation) and whose percepts named it / picks whose frame "
+             "showed it. Steps: grasp operations a "
              f"target, over the targets reached (the paper's), and over all, one not reached counted at {budget}. "
              "`@teleport`: the perfect-grasp executor (the chosen object leaves the tray without a grasp), which "
              "scores planning and perception apart from grasping; the oracle is at 100 % there by construction. "
              "In brackets: 95 % intervals (Wilson for rates, a bootstrap over episodes for means).",
              "", _table(["setting", "case kind", "episodes", "OPR", "decision OPR", "grasp success",
-                         "target success", "avg steps (reached)", "avg steps (all)", "optimal steps"], rows)]
+                         "target success", "target recall", "avg steps (reached)", "avg steps (all)",
+                         "optimal steps"], rows)]
     if tallies:
         names = list(next(k["all"]["failure_tally"] for k in g["settings"].values()
                           if (k.get("all") or {}).get("failure_tally")))

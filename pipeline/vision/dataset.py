@@ -57,21 +57,33 @@ def plan_scenes(classes: list[ObjectClass], products: list[str], params: ScenesP
     return plans
 
 
-def data_yaml(classes: list[ObjectClass]) -> str:
-    """ultralytics' dataset file; no ``path`` key, so paths are relative to the file."""
-    lines = ["# YOLO segmentation dataset of the scenes stage (class names = graph entity names)",
+def head_classes(plans: list[ScenePlan], classes: list[ObjectClass]) -> list[ObjectClass]:
+    """The detector's classes: those the ``plans`` hold, in catalogue order. A head with
+    every catalogue class (165) would spend its classification loss on classes no image
+    shows; label ``k`` of the dataset is ``head_classes(...)[k]``."""
+    present = {c for plan in plans for c in plan.class_ids}
+    return [c for c in classes if c.id in present]
+
+
+def data_yaml(head: list[ObjectClass]) -> str:
+    """ultralytics' dataset file for the :func:`head_classes` ``head``; no ``path`` key, so
+    paths are relative to the file."""
+    lines = ["# YOLO segmentation dataset of the scenes stage (class names = graph entity names,",
+             "# the classes the scenes hold)",
              "train: images/train", "val: images/val", "test: images/test", "names:"]
-    lines += [f"  {c.id}: {json.dumps(c.name)}" for c in classes]
+    lines += [f"  {k}: {json.dumps(c.name)}" for k, c in enumerate(head)]
     return "\n".join(lines) + "\n"
 
 
-def _view_record(view: View, k: int, plan: ScenePlan, classes: list[ObjectClass], params: ScenesParams,
+def _view_record(view: View, k: int, plan: ScenePlan, label_ids: dict[int, int], params: ScenesParams,
                  out: Path) -> tuple[dict, list[str]]:
-    """Write one view's image, depth and instance map; its annotation and label lines."""
+    """Write one view's image, depth and instance map; its annotation and label lines
+    (``label_ids``: catalogue class id -> the dataset's label)."""
     name = f"{plan.name}_v{k}"
     height, width = view.instances.shape
     cv2.imwrite(str(out / "yolo" / "images" / plan.split / f"{name}.png"), view.rgb[..., ::-1])
-    cv2.imwrite(str(out / "depth" / f"{name}.png"), view.depth_mm)
+    depth_mm = np.clip(np.round(view.depth_m * 1000), 0, 65535).astype(np.uint16)
+    cv2.imwrite(str(out / "depth" / f"{name}.png"), depth_mm)
     cv2.imwrite(str(out / "instances" / f"{name}.png"), (view.instances + 1).astype(np.uint8))
     objects, labels = [], []
     n = len(view.amodal)
@@ -95,7 +107,7 @@ def _view_record(view: View, k: int, plan: ScenePlan, classes: list[ObjectClass]
         if visible_px >= params.min_pixels and fraction >= params.min_visible_fraction:
             polygon = mask_polygon(view.instances == j)
             if polygon is not None:
-                labels.append(yolo_line(classes[plan.class_ids[j]].id, polygon, width, height))
+                labels.append(yolo_line(label_ids[plan.class_ids[j]], polygon, width, height))
     (out / "yolo" / "labels" / plan.split / f"{name}.txt").write_text(
         "".join(line + "\n" for line in labels), encoding="utf-8")
     return {"image": f"yolo/images/{plan.split}/{name}.png", "depth": f"depth/{name}.png",
@@ -105,8 +117,9 @@ def _view_record(view: View, k: int, plan: ScenePlan, classes: list[ObjectClass]
 
 
 def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], objects_dir: Path,
-                 params: ScenesParams, out: Path) -> dict:
-    """Build, settle and render one scene in ``studio`` into ``out`` (the stage's layout).
+                 params: ScenesParams, out: Path, label_ids: dict[int, int] | None = None) -> dict:
+    """Build, settle and render one scene in ``studio`` into ``out`` (the stage's layout);
+    ``label_ids`` maps a catalogue class id to its YOLO label (default: the class id).
 
     Writes ``annotations/<scene>.json``::
 
@@ -128,7 +141,8 @@ def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], ob
     on = scene.support()
     t2 = time.perf_counter()
     view_rng = np.random.default_rng([plan.seed, 1])
-    views = [_view_record(scene.render(view_rng), k, plan, classes, params, out)[0]
+    label_ids = label_ids if label_ids is not None else {c.id: c.id for c in classes}
+    views = [_view_record(scene.render(view_rng), k, plan, label_ids, params, out)[0]
              for k in range(params.views_per_scene)]
     t3 = time.perf_counter()
     poses = scene.poses()

@@ -24,6 +24,7 @@ import numpy as np
 from pipeline.errors import AssemMateError
 from pipeline.params.vision import DetectorParams
 from pipeline.progress import Progress
+from pipeline.vision.catalogue import ObjectClass
 from pipeline.vision.detector_base import from_base_trainer, load_detector_base
 from pipeline.vision.offline import load_weights, offline_ultralytics
 
@@ -137,7 +138,7 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
     model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
                 nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,
                 workers=params.workers, patience=params.patience, optimizer=params.optimizer, lr0=params.lr0,
-                mosaic=params.mosaic,
+                mosaic=params.mosaic, **params.augment.model_dump(),
                 close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
                 project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
                 verbose=False, **extra)
@@ -165,6 +166,29 @@ def export_detector(checkpoint: Path, params: DetectorParams, data_yaml: Path, o
     names = _names(data_yaml)
     (out / META_FILE).write_text(json.dumps({"model": params.model, "imgsz": params.imgsz,
                                              "names": {str(k): v for k, v in names.items()}}, indent=1) + "\n")
+
+
+def check_detector_classes(directory: str | Path, catalogue: set[str], needed: set[str]) -> list[str]:
+    """The class names of the trained detector in ``directory``, checked against the object
+    catalogue: every class must be a catalogue class, and every class in ``needed`` (the
+    objects of the scenes it will look at) must be one of its classes. A detector trained
+    on another catalogue is refused here, before any episode runs."""
+    path = Path(directory) / META_FILE
+    try:
+        names = [str(v) for v in json.loads(path.read_text())["names"].values()]
+    except (OSError, ValueError, KeyError, AttributeError) as e:
+        raise DetectorError(f"{path}: not a trained detector ({e}); run `dvc repro detector`") from None
+    unknown = sorted(set(names) - catalogue)
+    if unknown:
+        raise DetectorError(f"{path}: {len(unknown)} detector classes are not in the object catalogue "
+                            f"({', '.join(unknown[:5])}{', ...' if len(unknown) > 5 else ''}): it was trained on "
+                            f"another catalogue; run `dvc repro detector`")
+    missing = sorted(needed - set(names))
+    if missing:
+        raise DetectorError(f"{path}: the detector has no class for {', '.join(missing[:5])}"
+                            f"{', ...' if len(missing) > 5 else ''} (objects of the test scenes); "
+                            f"run `dvc repro detector`")
+    return names
 
 
 @dataclass(frozen=True)
@@ -220,15 +244,24 @@ class Detector:
                                       strict=True)]
 
 
-def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams, split: str, out_dir: Path) -> dict:
-    """Box and mask mAP50 / mAP50-95 on ``split``, overall and per class present there."""
+def small_class_names(classes: list[ObjectClass], limit_mm: float) -> set[str]:
+    """The names of the catalogue classes whose longest side is shorter than ``limit_mm``."""
+    return {c.name for c in classes if max(c.size_mm) < limit_mm}
+
+
+def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams, split: str, out_dir: Path,
+                      small: set[str] = frozenset(), plots: bool = False) -> dict:
+    """Box and mask mAP50 / mAP50-95 on ``split``, overall and per class present there, and
+    the mean mask mAP50 over the classes named in ``small`` (None when none is present).
+    ``plots``: ultralytics also draws its confusion matrices and prediction mosaics into
+    ``out_dir``."""
     offline_ultralytics()
     from ultralytics import YOLO
 
     data_yaml = scratch_dataset(data_yaml, out_dir.with_name(out_dir.name + "_dataset"))
     model = YOLO(str(checkpoint))
     metrics = model.val(data=str(data_yaml.resolve()), split=split, imgsz=params.imgsz, batch=params.batch,
-                        device=params.device, plots=False, verbose=False, project=str(out_dir.parent.resolve()),
+                        device=params.device, plots=plots, verbose=False, project=str(out_dir.parent.resolve()),
                         name=out_dir.name, exist_ok=True)
     names = _names(data_yaml)
     per_class = {}
@@ -237,10 +270,13 @@ def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams,
             "box_map50": round(float(metrics.box.ap50[k]), 4), "box_map50_95": round(float(metrics.box.ap[k]), 4),
             "mask_map50": round(float(metrics.seg.ap50[k]), 4), "mask_map50_95": round(float(metrics.seg.ap[k]), 4),
         }
+    small_scores = [v["mask_map50"] for name, v in per_class.items() if name in small]
     return {
         "split": split,
         "box_map50": round(float(metrics.box.map50), 4), "box_map50_95": round(float(metrics.box.map), 4),
         "mask_map50": round(float(metrics.seg.map50), 4), "mask_map50_95": round(float(metrics.seg.map), 4),
+        "small_mask_map50": round(float(np.mean(small_scores)), 4) if small_scores else None,
+        "small_classes": sorted(name for name in per_class if name in small),
         "classes_scored": len(per_class),
         "per_class": per_class,
     }

@@ -11,7 +11,15 @@ import cv2
 from pipeline.errors import ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.vision import DetectorParams
-from pipeline.vision.detector import Detector, evaluate_detector, export_detector, train_detector, training_curve
+from pipeline.vision.catalogue import read_catalogue
+from pipeline.vision.detector import (
+    Detector,
+    evaluate_detector,
+    export_detector,
+    small_class_names,
+    train_detector,
+    training_curve,
+)
 from pipeline.vision.enhance import enhance
 
 
@@ -21,9 +29,17 @@ class DetectorResult:
     curve: list[dict]         # reports/detector_curve.csv rows
 
 
+PLOTS = {"confusion_matrix_normalized.png": "confusion_matrix.png",   # ultralytics' val plots -> reports
+         "val_batch0_pred.jpg": "test_predictions.jpg", "val_batch0_labels.jpg": "test_labels.jpg"}
+
+
 @stage_flow("detector")
-def detector_flow(data_yaml: str, params: DetectorParams, seed: int, run_dir: str, out: str) -> DetectorResult:
-    """Train on the scenes' YOLO dataset, export to ``out``, score val and test."""
+def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed: int, run_dir: str,
+                  out: str) -> DetectorResult:
+    """Train on the scenes' YOLO dataset, export to ``out``, score val and test (per class,
+    and over the catalogue's parts smaller than ``params.small_part_mm``). ultralytics' plots
+    of the scored split (its confusion matrix, predicted and true masks on a batch) are left
+    in ``run_dir``'s sibling ``val_<split>`` (:data:`PLOTS`)."""
     logger = get_run_logger()
     data = Path(data_yaml)
     if not data.is_file():
@@ -36,17 +52,34 @@ def detector_flow(data_yaml: str, params: DetectorParams, seed: int, run_dir: st
     trained = train_detector(data, params, seed, Path(run_dir), log=logger.info)
     best = Path(trained["best"])
     export_detector(best, params, data, Path(out))
-    scores = {split: evaluate_detector(best, data, params, split, Path(run_dir).with_name(f"val_{split}"))
+    small = small_class_names(read_catalogue(objects_dir), params.small_part_mm)
+    scored = "test" if images["test"] else "val"
+    scores = {split: evaluate_detector(best, data, params, split, Path(run_dir).with_name(f"val_{split}"),
+                                       small=small, plots=split == scored)
               for split in ("val", "test") if images[split]}
-    test = scores.get("test", scores["val"])
+    test = scores[scored]
     metrics = {
         "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs, "device": params.device,
         "images": images, "train_seconds": trained["seconds"], "init": trained["init"],
         "box_map50": test["box_map50"], "box_map50_95": test["box_map50_95"],
         "mask_map50": test["mask_map50"], "mask_map50_95": test["mask_map50_95"],
+        "small_part_mm": params.small_part_mm, "small_mask_map50": test["small_mask_map50"],
         "scored_split": test["split"], "splits": scores,
     }
     return DetectorResult(metrics, training_curve(Path(run_dir)))
+
+
+def copy_plots(run_dir: str, split: str, reports: Path) -> list[str]:
+    """ultralytics' plots of ``split`` (:data:`PLOTS`) into ``reports``, under stable names."""
+    import shutil
+
+    written = []
+    for source, name in PLOTS.items():
+        path = Path(run_dir).with_name(f"val_{split}") / source
+        if path.is_file():
+            shutil.copyfile(path, reports / name)
+            written.append(name)
+    return written
 
 
 def write_detection_examples(detector_dir: Path, dataset: Path, count: int, reports: Path) -> list[str]:

@@ -7,8 +7,10 @@ object lies on which from the contacts; ``render(rng)`` shows visual copies of t
 objects in the process's :class:`Studio` (render scene, camera, light) and takes one
 randomised view (camera, lights), a :class:`View`.
 
-Units: metres and SAPIEN's world frame (z up, tray floor at z = 0, tray centred on the
-origin, its length along x). Images are ``height x width``.
+The tray, floor, materials, colours, light, shader and the inside-the-tray rule are the
+world's (:mod:`pipeline.vision.world`), shared with the grasp task. Units: metres and
+SAPIEN's world frame (z up, tray floor at z = 0, tray centred on the origin, its length
+along x). Images are ``height x width``.
 """
 
 from __future__ import annotations
@@ -22,9 +24,19 @@ from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass
 from pipeline.vision.objects import read_pieces
 from pipeline.vision.shapes import MATERIALS
-
-MM = 1e-3
-TRAY_THICKNESS = 0.03   # m, floor and walls (thick: small fast parts must not tunnel through)
+from pipeline.vision.world import (
+    CAMERA_FAR_M,
+    CAMERA_NEAR_M,
+    FLOOR_Z,
+    MM,
+    SHADER,
+    Light,
+    SceneLook,
+    build_floor,
+    build_tray,
+    inside_tray,
+    physics_material,
+)
 
 
 @dataclass(frozen=True)
@@ -50,7 +62,7 @@ class View:
     projected silhouette, seen or hidden."""
 
     rgb: np.ndarray            # (H, W, 3) uint8
-    depth_mm: np.ndarray       # (H, W) uint16, distance along the optical axis
+    depth_m: np.ndarray        # (H, W) float32, distance along the optical axis; 0 where nothing
     instances: np.ndarray      # (H, W) int16
     amodal: list[np.ndarray]   # per object (H, W) bool
     intrinsic: np.ndarray      # (3, 3)
@@ -84,14 +96,11 @@ class Studio:
     def __init__(self, params: ScenesParams):
         import sapien
 
-        # the default shader pack has the Position texture (depth); ManiSkill, once imported in
-        # the process, leaves the global choice at its "minimal" pack
-        sapien.render.set_camera_shader_dir("default")
+        # ManiSkill, once imported in the process, leaves the global choice at its "minimal" pack
+        sapien.render.set_camera_shader_dir(SHADER)
         self.scene = sapien.Scene()
-        self.floor_material = sapien.render.RenderMaterial(base_color=[0.6, 0.6, 0.6, 1.0], roughness=0.9)
-        self.scene.add_ground(-TRAY_THICKNESS, render_material=self.floor_material)
         self.camera = self.scene.add_camera("camera", params.image_width, params.image_height,
-                                            np.deg2rad(params.camera.fovy_deg), 0.05, 3.0)
+                                            np.deg2rad(params.camera.fovy_deg), CAMERA_NEAR_M, CAMERA_FAR_M)
         half = max(params.tray_mm) * MM   # the shadow map covers the tray, not SAPIEN's default 10 m
         self.light = self.scene.add_directional_light([0, 0, -1], [1, 1, 1], shadow=params.shadows,
                                                       shadow_scale=half, shadow_near=-1.0, shadow_far=1.0,
@@ -114,16 +123,19 @@ class StackedScene:
         sapien.physx.set_shape_config(contact_offset=params.contact_offset_mm * MM, rest_offset=0.0)
         self.physics = sapien.Scene(systems=[sapien.physx.PhysxCpuSystem()])
         self.physics.set_timestep(1.0 / params.physics_hz)
-        self.physics.add_ground(-TRAY_THICKNESS, render=False)
+        self.physics.add_ground(FLOOR_Z, render=False)
         self.studio = studio
         self.camera, self.light = studio.camera, studio.light
         self.classes = [classes[c] for c in plan.class_ids]
         self._objects_dir = Path(objects_dir)
         self._pieces = {c.id: read_pieces(self._objects_dir / c.collision_mesh) for c in self.classes}
-        studio.floor_material.set_base_color([*self.rng.uniform(0.3, 0.9, size=3), 1.0])
-        self._build_tray()
+        self.look = SceneLook.draw(plan.seed, self.classes, params.colour_jitter)
+        solid = build_tray(self.physics.create_actor_builder(), params.tray_mm, None, collision=True)
+        self.tray = solid.build_static(name="tray")
+        visual = build_floor(studio.scene.create_actor_builder(), self.look.floor, collision=False)
+        visual = build_tray(visual, params.tray_mm, self.look.tray, collision=False)
+        self._tray_visual = visual.build_static(name="tray")   # with the floor: the studio shows one scene
         self._radii = [float(np.linalg.norm(c.size_mm)) / 2 * MM for c in self.classes]
-        self._materials = [self._render_material(c) for c in self.classes]
         self.actors: list = [None] * len(self.classes)    # physics bodies, built as they are dropped (settle)
         self._visuals: list = []                          # their copies in the studio (render)
 
@@ -135,37 +147,10 @@ class StackedScene:
         self._visuals = []
 
     # ---- building -----------------------------------------------------------------
-    def _build_tray(self) -> None:
-        import sapien
-
-        colour = self.rng.uniform(0.15, 0.85, size=3)
-        material = sapien.render.RenderMaterial(base_color=[*colour, 1.0], roughness=0.8)
-        parts = tray_boxes(self.params.tray_mm)
-        solid = self.physics.create_actor_builder()
-        visual = self.studio.scene.create_actor_builder()
-        for half, centre in parts:
-            solid.add_box_collision(sapien.Pose(centre), half_size=half)
-            visual.add_box_visual(sapien.Pose(centre), half_size=half, material=material)
-        self.tray = solid.build_static(name="tray")
-        self._tray_visual = visual.build_static(name="tray")
-
-    def _render_material(self, c: ObjectClass):
-        import sapien
-
-        base, _ = MATERIALS[c.material]
-        jitter = self.params.colour_jitter
-        colour = np.clip(np.asarray(base) + self.rng.uniform(-jitter, jitter, size=3), 0, 1)
-        metallic = 0.8 if "steel" in c.material or c.material in ("brass", "aluminium", "lead") else 0.0
-        return sapien.render.RenderMaterial(base_color=[*colour, 1.0], metallic=metallic,
-                                            roughness=float(self.rng.uniform(0.3, 0.7)))
-
     def _build_object(self, k: int, c: ObjectClass):
-        import sapien
-
-        friction = sapien.physx.PhysxMaterial(static_friction=0.8, dynamic_friction=0.6, restitution=0.0)
         builder = self.physics.create_actor_builder()
         builder.add_multiple_convex_collisions_from_file(str(self._objects_dir / c.collision_mesh),
-                                                         material=friction, density=MATERIALS[c.material][1])
+                                                         material=physics_material(), density=MATERIALS[c.material][1])
         return builder.build(name=f"{k}:{c.name}")
 
     def _show(self) -> None:
@@ -177,7 +162,8 @@ class StackedScene:
                 self._visuals.append(None)
                 continue
             builder = self.studio.scene.create_actor_builder()
-            builder.add_visual_from_file(str(self._objects_dir / c.visual_mesh), material=self._materials[k])
+            builder.add_visual_from_file(str(self._objects_dir / c.visual_mesh),
+                                         material=self.look.objects[k].material())
             builder.set_initial_pose(actor.pose)
             self._visuals.append(builder.build_static(name=f"{k}:{c.name}"))
 
@@ -270,9 +256,7 @@ class StackedScene:
         return (actor.pose * body.cmass_local_pose).p
 
     def _inside(self, actor) -> bool:
-        length, width, wall = (x * MM for x in self.params.tray_mm)
-        x, y, z = self._centre_of_mass(actor)
-        return abs(x) < length / 2 and abs(y) < width / 2 and -0.005 < z < wall + 0.3
+        return inside_tray(self._centre_of_mass(actor), self.params.tray_mm)
 
     def support(self) -> list[tuple[int, int]]:
         """``(i, j)`` for every object i that lies on object j: they touch, the contact
@@ -300,23 +284,28 @@ class StackedScene:
         target = np.append(rng.uniform(-1, 1, size=2) * cam.target_jitter_mm * MM, 0.0)
         roll = rng.uniform(-cam.roll_deg, cam.roll_deg) * np.pi / 180
         up = np.array([-np.sin(roll), np.cos(roll), 0.0])
-        self.camera.entity.set_pose(sapien.Pose(eye, look_at(eye, target, up)))
+        view = self.render_at(sapien.Pose(eye, look_at(eye, target, up)), Light.draw(rng, self.params.lighting))
+        view.light.update({"camera_height_m": float(height), "camera_tilt_deg": float(np.rad2deg(tilt))})
+        return view
 
-        lights = self.params.lighting
-        ambient = float(rng.uniform(*lights.ambient))
-        intensity = float(rng.uniform(*lights.intensity))
-        direction = np.array([*rng.uniform(-0.6, 0.6, size=2), -1.0])
+    def render_at(self, camera_pose, light: Light) -> View:
+        """One view from the camera at ``camera_pose`` (a ``sapien.Pose``, SAPIEN's camera
+        axes) in ``light``."""
+        import sapien
+
+        self.camera.entity.set_pose(camera_pose)
         self._show()
         scene = self.studio.scene
-        scene.set_ambient_light([ambient] * 3)
-        self.light.set_color([intensity] * 3)
-        self.light.entity.set_pose(sapien.Pose([0, 0, 1], look_at(np.zeros(3), direction, np.array([0, 1, 0]))))
-
+        scene.set_ambient_light([light.ambient] * 3)
+        self.light.set_color([light.intensity] * 3)
+        self.light.entity.set_pose(sapien.Pose([0, 0, 1], look_at(np.zeros(3), np.asarray(light.direction),
+                                                                  np.array([0, 1, 0]))))
         scene.update_render()
         self.camera.take_picture()
-        rgb = (np.clip(self.camera.get_picture("Color")[..., :3], 0, 1) * 255).astype(np.uint8)
-        position = self.camera.get_picture("Position")
-        depth_mm = np.clip(-position[..., 2] * 1000, 0, 65535).astype(np.uint16)
+        colour = self.camera.get_picture("Color")[..., :3]
+        # float, or 8-bit where ManiSkill's "minimal" cameras left the process's picture format
+        rgb = colour if colour.dtype == np.uint8 else (np.clip(colour, 0, 1) * 255).astype(np.uint8)
+        depth_m = np.maximum(-self.camera.get_picture("Position")[..., 2], 0).astype(np.float32)
         entity_ids = self.camera.get_picture("Segmentation")[..., 1]
         instances = np.full(entity_ids.shape, -1, dtype=np.int16)
         for k, visual in enumerate(self._visuals):
@@ -328,21 +317,7 @@ class StackedScene:
                   silhouette(self._pieces[c.id], a.pose.to_transformation_matrix(), intrinsic, extrinsic,
                              instances.shape)
                   for a, c in zip(self.actors, self.classes, strict=True)]
-        return View(rgb, depth_mm, instances, amodal, intrinsic, extrinsic,
-                    {"ambient": ambient, "intensity": intensity, "direction": [float(x) for x in direction],
-                     "camera_height_m": float(height), "camera_tilt_deg": float(np.rad2deg(tilt))})
-
-
-def tray_boxes(tray_mm: list[float]) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
-    """The tray as ``(half_size, centre)`` boxes (metres): the floor (top face at z = 0)
-    and four walls, ``tray_mm`` = inner length (x), width (y), wall height."""
-    length, width, wall = (x * MM for x in tray_mm)
-    t = TRAY_THICKNESS
-    return [((length / 2 + t, width / 2 + t, t / 2), (0, 0, -t / 2)),
-            ((t / 2, width / 2 + t, wall / 2), (length / 2 + t / 2, 0, wall / 2)),
-            ((t / 2, width / 2 + t, wall / 2), (-length / 2 - t / 2, 0, wall / 2)),
-            ((length / 2 + t, t / 2, wall / 2), (0, width / 2 + t / 2, wall / 2)),
-            ((length / 2 + t, t / 2, wall / 2), (0, -width / 2 - t / 2, wall / 2))]
+        return View(rgb, depth_m, instances, amodal, intrinsic, extrinsic, light.record())
 
 
 def support_pairs(contacts, index: dict[int, int], heights: dict[int, float],

@@ -24,7 +24,7 @@ from pipeline.params.parallel import ParallelParams
 from pipeline.params.vision import ScenesParams
 from pipeline.progress import Progress
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
-from pipeline.vision.dataset import SPLITS, data_yaml, make_layout, plan_scenes, render_scene
+from pipeline.vision.dataset import SPLITS, data_yaml, head_classes, make_layout, plan_scenes, render_scene
 from pipeline.vision.enhance import enhance
 from pipeline.vision.scene import ScenePlan, Studio
 from pipeline.vision.vulkan import ensure_vulkan
@@ -37,14 +37,14 @@ class SceneRenderError(AssemMateError):
 
 
 def render_chunk(plans: list[ScenePlan], classes: list[ObjectClass], objects_dir: str, params: ScenesParams,
-                 out: str) -> list[dict]:
+                 out: str, label_ids: dict[int, int]) -> list[dict]:
     """Render ``plans`` in this process's studio; per scene timings, end time and pid."""
     global _STUDIO
     if _STUDIO is None:
         _STUDIO = Studio(params)
     done = []
     for plan in plans:
-        timing = render_scene(_STUDIO, plan, classes, Path(objects_dir), params, Path(out))
+        timing = render_scene(_STUDIO, plan, classes, Path(objects_dir), params, Path(out), label_ids)
         done.append({**timing, "end": time.time(), "pid": os.getpid()})
     return done
 
@@ -97,11 +97,13 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, par
     classes = read_catalogue(objects_dir)
     plans = plan_scenes(classes, _products(classes, params.products), params, seed)
     make_layout(Path(out))
-    (Path(out) / "yolo" / "data.yaml").write_text(data_yaml(classes), encoding="utf-8")
+    head = head_classes(plans, classes)
+    (Path(out) / "yolo" / "data.yaml").write_text(data_yaml(head), encoding="utf-8")
     chunks = [plans[i:i + params.scenes_per_task] for i in range(0, len(plans), params.scenes_per_task)]
     logger.info("%d scenes x %d views in %d tasks on %s (Vulkan driver %s)", len(plans),
                 params.views_per_scene, len(chunks), describe(parallel, params.workers), icd)
-    render = functools.partial(render_chunk, classes=classes, objects_dir=objects_dir, params=params, out=out)
+    render = functools.partial(render_chunk, classes=classes, objects_dir=objects_dir, params=params, out=out,
+                               label_ids={c.id: k for k, c in enumerate(head)})
     try:
         done = fan_out(render, chunks, parallel, params.workers, retries=params.retries, reset=reset_studio,
                        progress=Progress(len(chunks), "scenes", logger.info, unit="task").reached)

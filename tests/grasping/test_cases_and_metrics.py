@@ -215,3 +215,14 @@ def test_isolated_figures_per_class_and_over_all():
     assert ball["first_pick_success"] == 0.0 and ball["held"] == 0.5 and ball["failure_tally"]["slipped"] == 1
     assert m["held_ci95"] == wilson(2, 3)
     assert isolated_figures([])["first_pick_success"] is None
+
+
+def test_target_recall_is_found_over_visible_frames():
+    seen = [{**operation(True, True), "target_visible": True, "target_found": True},
+            {**operation(False, False), "target_visible": True, "target_found": False},
+            {**operation(False, False), "target_visible": False, "target_found": False},   # buried: not counted
+            operation(True, True)]                                     # a record from before the fields
+    m = summarise_episodes([{"kind": "single", "reached": [True], "steps": [4], "optimal_steps": [1], "budget": 8,
+                             "operations": seen}])
+    assert m["target_recall"] == 0.5 and m["target_recall_ci95"] == wilson(1, 2)
+    assert summarise_episodes([])["target_recall"] is None

@@ -28,6 +28,7 @@ def test_the_choices_are_the_grasping_packages_own():
     (lambda d: d["grasp"].update(robot="ur3"), "grasp.robot: must be 'panda', got 'ur3'"),
     (lambda d: d["grasp"].update(robot_base_xyz_m=[0, 0]), "grasp.robot_base_xyz_m: must have exactly 3 items"),
     (lambda d: d["grasp"].update(detector_conf=1), "grasp.detector_conf: must be in (0, 1), got 1"),
+    (lambda d: d["grasp"].update(target_conf=0.3), "grasp.target_conf: must be below detector_conf (0.25), got 0.3"),
     (lambda d: d["grasp"]["cases"].update(max_targets=1), "grasp.cases.max_targets: must be >= 2, got 1"),
     (lambda d: d["grasp"]["cases"].update(answers="oracle"), "grasp.cases.answers: must be 'predicted' or 'gold'"),
     (lambda d: d["grasp"]["cases"].update(runs="3"), "grasp.cases.runs: must be an integer, got '3'"),

@@ -49,7 +49,16 @@ def write_reports(root: Path) -> Path:
         "detector.json": {"model": "yolo11n-seg.yaml", "epochs": 1, "imgsz": 64, "device": "cpu", "train_seconds": 9.0,
                           "scored_split": "test", "splits": {"test": {"box_map50": 0.1, "box_map50_95": 0.05,
                                                                       "mask_map50": 0.1, "mask_map50_95": 0.04,
-                                                                      "classes_scored": 3}}},
+                                                                      "small_mask_map50": 0.02,
+                                                                      "small_classes": ["Steel_Ball"],
+                                                                      "classes_scored": 2, "per_class": {
+                                                                          "Steel_Ball": {"box_map50": 0.03,
+                                                                                         "mask_map50": 0.02,
+                                                                                         "mask_map50_95": 0.01},
+                                                                          "Valve_Body": {"box_map50": 0.9,
+                                                                                         "mask_map50": 0.8,
+                                                                                         "mask_map50_95": 0.6}}}},
+                          "small_part_mm": 20},
         "grasp_metrics.json": {"robot": "panda", "sim_backend": "physx_cpu", "runs_per_case": 1, "seconds": 30.0,
                                "cases": [{"id": "c1"}],
                                "max_grasps_per_target": 8,
@@ -75,7 +84,7 @@ def write_reports(root: Path) -> Path:
     (r / "comparison.md").write_text("# Comparison\n\n## Ablations\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\n"
                                      "![scores](comparison/plots/scores.png)\n")
     for image in ("comparison/plots/scores.png", "scenes/enhanced_0.png", "scenes/example_0.png",
-                  "detector/detected_0.png", "grasp/geometric_ground_truth_single_0_run0.png", "plots/align_curve.png"):
+                  "detector/detected_0.png", "detector/confusion_matrix.png", "grasp/geometric_ground_truth_single_0_run0.png", "plots/align_curve.png"):
         (r / image).parent.mkdir(parents=True, exist_ok=True)
         (r / image).write_bytes(PNG)
     return r
@@ -109,6 +118,9 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     assert "| Valve_Body | 2 | 50.0 (9.0-91.0) |" in text
     assert "| Steel_Ball | 2 | 3 | 50.0 | 100.0 | missed 1 |" in text                 # the isolated benchmark
     assert "held within the robot's attempts 100.0 (34.0-100.0) %" in text
+    assert "| test | 0.1 | 0.05 | 0.1 | 0.04 | 0.02 | 2 |" in text                 # the small-part figure
+    assert text.index("| Valve_Body |  | 0.9 | 0.8 | 0.6 |") < text.index("| Steel_Ball | yes | 0.03 | 0.02 | 0.01 |")
+    assert "detector/confusion_matrix.png" in text
 
 
 def test_default_profile_says_so(tmp_path):
@@ -121,7 +133,7 @@ def test_html_page_is_self_contained(tmp_path):
     page = render_html(render_markdown(report_inputs(r)), r)
     assert page.startswith("<!DOCTYPE html>") and "<table>" in page
     sources = re.findall(r'<img[^>]*\bsrc="([^"]+)"', page)
-    assert len(sources) == 6 and all(s.startswith("data:image/png;base64,") for s in sources)
+    assert len(sources) == 7 and all(s.startswith("data:image/png;base64,") for s in sources)
     assert not re.search(r'(src|href)="(https?:)?//', page)   # nothing to fetch: opens offline
 
 

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import pytest
+import yaml
 
 from pipeline.errors import ConfigError
 from pipeline.params import ScenesParams, load_params
 from pipeline.vision import vulkan
 from pipeline.vision.catalogue import product_family, read_catalogue
-from pipeline.vision.dataset import plan_scenes
+from pipeline.vision.dataset import data_yaml, head_classes, plan_scenes
 from pipeline.vision.scene_flow import _throughput
 
 
@@ -30,6 +31,16 @@ def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
     assert cv01s <= set(plans[0].class_ids)                          # all of its own objects, then its family's
     assert plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=0) == plans                  # seeded
     assert plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=1) != plans
+
+
+def test_the_detectors_head_has_the_classes_the_scenes_hold(params, objects_dir):
+    classes = read_catalogue(objects_dir)
+    plans = plan_scenes(classes, ["CV01S"], params.model_copy(update={"scenes": 4}), seed=0)
+    head = head_classes(plans, classes)
+    assert {c.id for c in head} == {c for plan in plans for c in plan.class_ids}
+    assert [c.id for c in head] == sorted(c.id for c in head) and len(head) < len(classes)
+    names = yaml.safe_load(data_yaml(head))["names"]
+    assert names == {k: c.name for k, c in enumerate(head)}
 
 
 def test_split_fractions_that_leave_no_training_scene_are_refused(params):

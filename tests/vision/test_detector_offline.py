@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ipaddress
+import json
 import os
 import socket
 import subprocess
@@ -13,7 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.params.vision import DetectorBaseParams, DetectorParams
+from pipeline.params.vision import AugmentParams, DetectorBaseParams, DetectorParams
 from pipeline.vision.detector import (
     Detector,
     evaluate_detector,
@@ -56,6 +57,8 @@ def _params(weights):
     return DetectorParams(model="yolo11n-seg.yaml", weights=weights, epochs=1, imgsz=64, batch=4, nominal_batch=4,
                           warmup_epochs=0.0, workers=0, patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0,
                           close_mosaic=0, device="cpu", init="scratch",
+                          augment=AugmentParams(degrees=180, flipud=0.5, fliplr=0.5, scale=0.15, translate=0.1),
+                          small_part_mm=20,
                           base=DetectorBaseParams(path="models/base/detector", md5=None))
 
 
@@ -168,3 +171,18 @@ def test_a_missing_detector_directory_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(DetectorError, match="dvc repro detector"):
         Detector(tmp_path / "nothing")
+
+
+def test_a_detector_of_another_catalogue_is_refused_at_load(tmp_path):
+    from pipeline.vision.detector import META_FILE, DetectorError, check_detector_classes
+
+    (tmp_path / META_FILE).write_text(json.dumps({"model": "yolo11n-seg.yaml", "imgsz": 64,
+                                                  "names": {"0": "Beaker", "1": "Valve_Body"}}))
+    catalogue = {"Beaker", "Valve_Body", "Steel_Ball"}
+    assert check_detector_classes(tmp_path, catalogue, {"Beaker"}) == ["Beaker", "Valve_Body"]
+    with pytest.raises(DetectorError, match=r"no class for Steel_Ball \(objects of the test scenes\)"):
+        check_detector_classes(tmp_path, catalogue, {"Beaker", "Steel_Ball"})
+    with pytest.raises(DetectorError, match="1 detector classes are not in the object catalogue .Valve_Body."):
+        check_detector_classes(tmp_path, {"Beaker", "Steel_Ball"}, {"Beaker"})
+    with pytest.raises(DetectorError, match="not a trained detector"):
+        check_detector_classes(tmp_path / "nothing", catalogue, set())

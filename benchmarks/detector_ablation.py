@@ -1,0 +1,101 @@
+"""Benchmark: the detector's design choices, one at a time, on the scenes stage's dataset.
+
+Trains YOLO11-seg with the default profile's ``detector`` params on ``data/scenes/yolo``
+once per variant and prints, per variant, the test split's mask and box mAP50 overall,
+over parts smaller than ``--small-mm`` and the training seconds. A variant sets:
+
+- ``head``: ``scenes`` (the classes the scenes hold, what the stage trains) or
+  ``catalogue`` (every catalogue class, the design before it; the labels are renumbered
+  in a scratch copy);
+- ``augment``: ``topdown`` (params.yaml's ``detector.augment``) or ``upright``
+  (ultralytics' defaults: no rotation or vertical flip, zoom +-50 %).
+
+Each variant costs about a detector stage (7 min on 2 cores at the default's 10 epochs).
+
+    .venv/bin/python benchmarks/detector_ablation.py [--variants scenes:upright,scenes:topdown] [--epochs 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from pipeline.params import load_params  # noqa: E402
+from pipeline.params.vision import AugmentParams  # noqa: E402
+from pipeline.vision.catalogue import read_catalogue  # noqa: E402
+from pipeline.vision.detector import evaluate_detector, small_class_names, train_detector  # noqa: E402
+
+UPRIGHT = AugmentParams(degrees=0.0, flipud=0.0, fliplr=0.5, scale=0.5, translate=0.1)
+
+
+def relabelled(data_yaml: Path, names: list[str], out: Path) -> Path:
+    """A copy of the dataset in ``out`` whose labels number the classes as ``names`` does."""
+    source = yaml.safe_load(data_yaml.read_text())["names"]
+    new_id = {name: k for k, name in enumerate(names)}
+    remap = {int(k): new_id[v] for k, v in source.items() if v in new_id}   # unused classes drop out
+    for kind in ("images", "labels"):
+        for split_dir in sorted(p for p in (data_yaml.parent / kind).iterdir() if p.is_dir()):
+            (out / kind / split_dir.name).mkdir(parents=True)
+            for file in sorted(split_dir.iterdir()):
+                target = out / kind / split_dir.name / file.name
+                if kind == "images":
+                    target.symlink_to(file.resolve())
+                    continue
+                lines = [line.split(" ", 1) for line in file.read_text().splitlines() if line.strip()]
+                target.write_text("".join(f"{remap[int(c)]} {rest}\n" for c, rest in lines))
+    lines = ["train: images/train", "val: images/val", "test: images/test", "names:"]
+    lines += [f"  {k}: {json.dumps(name)}" for k, name in enumerate(names)]
+    (out / "data.yaml").write_text("\n".join(lines) + "\n")
+    return out / "data.yaml"
+
+
+def labelled_names(data_yaml: Path) -> list[str]:
+    """The names of the classes the dataset's labels use, in its own order."""
+    source = {int(k): str(v) for k, v in yaml.safe_load(data_yaml.read_text())["names"].items()}
+    used = {int(line.split(" ", 1)[0]) for file in (data_yaml.parent / "labels").glob("*/*.txt")
+            for line in file.read_text().splitlines() if line.strip()}
+    return [source[k] for k in sorted(used)]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--variants", default="catalogue:upright,scenes:upright,scenes:topdown",
+                        help="comma-separated head:augment pairs")
+    parser.add_argument("--epochs", type=int, default=None, help="default: detector.epochs")
+    parser.add_argument("--small-mm", type=float, default=20.0, help="a part this small (longest side) is small")
+    args = parser.parse_args()
+    params = load_params()
+    data = Path(params.paths.scenes) / "yolo" / "data.yaml"
+    classes = read_catalogue(params.paths.objects)
+    small = small_class_names(classes, args.small_mm)
+    rows = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for variant in args.variants.split(","):
+            head, augment = variant.split(":")
+            names = [c.name for c in classes] if head == "catalogue" else labelled_names(data)
+            root = Path(scratch) / variant.replace(":", "_")
+            dataset = relabelled(data, names, root / "dataset")
+            p = params.detector.model_copy(update={
+                "epochs": args.epochs or params.detector.epochs,
+                "augment": UPRIGHT if augment == "upright" else params.detector.augment})
+            trained = train_detector(dataset, p, params.seed, root / "run")
+            test = evaluate_detector(Path(trained["best"]), dataset, p, "test", root / "val", small=small)
+            rows.append({"variant": variant, "classes": len(names), "mask_map50": test["mask_map50"],
+                         "box_map50": test["box_map50"], "small_mask_map50": test["small_mask_map50"],
+                         "train_seconds": trained["seconds"]})
+            print(json.dumps(rows[-1]), flush=True)
+            shutil.rmtree(root)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
