@@ -793,6 +793,7 @@ stages:
       - pipeline/vision/scene_flow.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
+      - pipeline/vision/world.py
       - ${paths.objects}
     params:
       - seed
@@ -890,6 +891,7 @@ stages:
       - pipeline/vision/scene.py
       - pipeline/vision/shapes.py
       - pipeline/vision/vulkan.py
+      - pipeline/vision/world.py
       - ${paths.objects}
       - ${paths.scenes}
       - ${paths.detector}
