@@ -312,6 +312,11 @@ def check_vision(root: Path) -> None:
     assert 0.0 <= detector["mask_map50"] <= 1.0 and detector["scored_split"] == "test"
     assert (root / "models" / "detector" / "weights.safetensors").is_file()
     assert (root / "reports" / "detector_curve.csv").read_text().startswith("epoch,")
+    assert "small_mask_map50" in detector and detector["splits"]["test"]["per_class"]
+    names = yaml.safe_load((data / "yolo" / "data.yaml").read_text())["names"]
+    assert scenes["classes_in_scenes"] == len(names) < scenes["classes_in_catalogue"]   # the head: the scenes' classes
+    assert png(root / "reports" / "detector" / "confusion_matrix.png")
+    assert png(root / "reports" / "detector" / "test_predictions.png")
 
 
 def check_grasp(root: Path) -> None:
@@ -330,6 +335,7 @@ def check_grasp(root: Path) -> None:
     assert 0.0 <= metrics["oracle/ground_truth/single/opr"] <= 1.0
     assert metrics["oracle/ground_truth@teleport/single/opr"] == 1.0
     assert metrics["oracle/ground_truth@teleport/multi/opr"] == 1.0
+    assert metrics["geometric/ground_truth/single/target_recall"] in (None, 1.0)   # the simulator sees all it shows
     alone = metrics["isolated"]                               # every class of the test scene alone, one pose each
     assert alone["poses"] == len(alone["classes"]) >= 1 and 0.0 <= alone["held"] <= 1.0
     episodes = json.loads((root / "reports" / "grasp" / "episodes.json").read_text())

@@ -29,8 +29,8 @@ class DetectorResult:
     curve: list[dict]         # reports/detector_curve.csv rows
 
 
-PLOTS = {"confusion_matrix_normalized.png": "confusion_matrix.png",   # ultralytics' val plots -> reports
-         "val_batch0_pred.jpg": "test_predictions.jpg", "val_batch0_labels.jpg": "test_labels.jpg"}
+PLOTS = {"confusion_matrix_normalized.png": "confusion_matrix.png",   # ultralytics' val plots -> reports (PNG)
+         "val_batch0_pred.jpg": "test_predictions.png", "val_batch0_labels.jpg": "test_labels.png"}
 
 
 @stage_flow("detector")
@@ -70,14 +70,12 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
 
 
 def copy_plots(run_dir: str, split: str, reports: Path) -> list[str]:
-    """ultralytics' plots of ``split`` (:data:`PLOTS`) into ``reports``, under stable names."""
-    import shutil
-
+    """ultralytics' plots of ``split`` (:data:`PLOTS`) into ``reports`` as PNG, under stable names."""
     written = []
     for source, name in PLOTS.items():
-        path = Path(run_dir).with_name(f"val_{split}") / source
-        if path.is_file():
-            shutil.copyfile(path, reports / name)
+        image = cv2.imread(str(Path(run_dir).with_name(f"val_{split}") / source))
+        if image is not None:
+            cv2.imwrite(str(reports / name), image)
             written.append(name)
     return written
 
