@@ -84,7 +84,8 @@ def write_reports(root: Path) -> Path:
     (r / "comparison.md").write_text("# Comparison\n\n## Ablations\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\n"
                                      "![scores](comparison/plots/scores.png)\n")
     for image in ("comparison/plots/scores.png", "scenes/enhanced_0.png", "scenes/example_0.png",
-                  "detector/detected_0.png", "detector/confusion_matrix.png", "grasp/geometric_ground_truth_single_0_run0.png", "plots/align_curve.png"):
+                  "detector/detected_0.png", "detector/confusion_matrix.png",
+                  "grasp/geometric_ground_truth_single_0_run0.png", "plots/align_curve.png"):
         (r / image).parent.mkdir(parents=True, exist_ok=True)
         (r / image).write_bytes(PNG)
     return r
