@@ -233,7 +233,8 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
   settle_max_s: 4.0          # ... and at most this long, until every object is slower than:
   rest_speed_mm_s: 5.0
   contact_offset_mm: 1.0     # PhysX contact offset (default 20 mm is too coarse for 2 mm O-ring cords)
-  support_normal_deg: 50     # a contact within this angle of vertical is a support (i lies on j)
+  support_normal_deg: 50     # only contacts within this angle of vertical bear weight (i lies on j when they hold up
+                             # a tenth of its weight: pipeline/vision/world.py support_pairs)
   colour_jitter: 0.08        # +- on each RGB channel of an object's material colour
   shadows: false             # shadow maps (costly on the CPU renderer)
   camera:                    # a top-down-ish camera, randomised per view

@@ -43,7 +43,6 @@ from pipeline.params.grasp import GraspParams
 from pipeline.params.vision import LightingParams, ScenesParams
 from pipeline.vision import world
 from pipeline.vision.catalogue import ObjectClass
-from pipeline.vision.scene import support_pairs
 from pipeline.vision.shapes import MATERIALS
 
 ENV_ID = "AssemMateBinPick-v1"
@@ -218,11 +217,13 @@ class BinPickEnv(BaseEnv):
         return world.inside_tray(self.centre_of_mass(k), self.config.tray_mm)
 
     def support(self) -> list[tuple[int, int]]:
-        """``(i, j)``: scene object i (object index) lies on scene object j, from the current
-        PhysX contacts (the scenes stage's rule)."""
+        """``(i, j)``: scene object i (object index) lies on scene object j, from the last
+        simulation step's PhysX contacts (the world's rule, :func:`pipeline.vision.world.support_pairs`)."""
         index = {self.objects[k]._objs[0].per_scene_id: k for k in self.in_scene}
-        heights = {k: self.height(k) for k in self.in_scene}
-        return support_pairs(self.scene.px.get_contacts(), index, heights, self.config.support_normal_deg)
+        dt = 1.0 / self.config.sim_hz
+        weights = {k: self.objects[k]._objs[0].find_component_by_type(sapien.physx.PhysxRigidDynamicComponent).mass
+                   * world.G * dt for k in self.in_scene}
+        return world.support_pairs(self.scene.px.get_contacts(), index, weights, self.config.support_normal_deg)
 
     def segmentation_ids(self) -> dict[int, int]:
         """Segmentation id in the camera's picture -> object index, for the scene's objects."""

@@ -30,12 +30,14 @@ from pipeline.vision.world import (
     FLOOR_Z,
     MM,
     SHADER,
+    G,
     Light,
     SceneLook,
     build_floor,
     build_tray,
     inside_tray,
     physics_material,
+    support_pairs,
 )
 
 
@@ -259,12 +261,12 @@ class StackedScene:
         return inside_tray(self._centre_of_mass(actor), self.params.tray_mm)
 
     def support(self) -> list[tuple[int, int]]:
-        """``(i, j)`` for every object i that lies on object j: they touch, the contact
-        normal is within ``support_normal_deg`` of vertical, and i's centre of mass is the
-        higher one."""
+        """``(i, j)`` for every object i that lies on object j: j's contacts hold up part of
+        i's weight (:func:`pipeline.vision.world.support_pairs`, the last step's contacts)."""
         index = {a.per_scene_id: k for k, a in enumerate(self.actors) if a is not None}
-        heights = {k: float(self._centre_of_mass(a)[2]) for k, a in enumerate(self.actors) if a is not None}
-        return support_pairs(self.physics.get_contacts(), index, heights, self.params.support_normal_deg)
+        dt = 1.0 / self.params.physics_hz
+        weights = {k: b.mass * G * dt for k, b in enumerate(self._bodies()) if b is not None}
+        return support_pairs(self.physics.get_contacts(), index, weights, self.params.support_normal_deg)
 
     def poses(self) -> list[list[float] | None]:
         """Per object ``[x, y, z, qw, qx, qy, qz]`` (metres), None for a removed object."""
@@ -318,28 +320,6 @@ class StackedScene:
                              instances.shape)
                   for a, c in zip(self.actors, self.classes, strict=True)]
         return View(rgb, depth_m, instances, amodal, intrinsic, extrinsic, light.record())
-
-
-def support_pairs(contacts, index: dict[int, int], heights: dict[int, float],
-                  normal_deg: float) -> list[tuple[int, int]]:
-    """``(i, j)`` for every object i that lies on object j, from PhysX ``contacts``: they
-    touch with a positive impulse, the contact normal is within ``normal_deg`` of vertical,
-    and i's centre of mass (``heights``, z per object) is the higher one. ``index`` maps a
-    body's entity ``per_scene_id`` to its object index; other bodies (tray, robot) are
-    ignored. Shared by the scenes stage and the grasp stage's ground truth."""
-    cos_limit = np.cos(np.deg2rad(normal_deg))
-    pairs: set[tuple[int, int]] = set()
-    for contact in contacts:
-        a, b = (index.get(body.entity.per_scene_id) for body in contact.bodies)
-        if a is None or b is None or a == b:
-            continue
-        for point in contact.points:
-            if abs(point.normal[2]) < cos_limit or np.linalg.norm(point.impulse) <= 0:
-                continue
-            upper, lower = (a, b) if heights[a] > heights[b] else (b, a)
-            pairs.add((upper, lower))
-            break
-    return sorted(pairs)
 
 
 def _fill_convex(mask: np.ndarray, hull: np.ndarray) -> None:

@@ -5,7 +5,8 @@ frames, so everything an image depends on is written here once and read by both
 (:mod:`pipeline.vision.scene` and :mod:`pipeline.grasping.task`): the tray and floor, the
 objects' physics and render materials, a scene's colours (:class:`SceneLook`, drawn from
 the scene's seed), the light (:class:`Light`), the camera's shader, clip planes and float
-depth, and the rule for an object being inside the tray.
+depth, the rule for an object being inside the tray, and the relation "i lies on j"
+(:func:`support_pairs`, from the contact forces) that the optimal plans are scored by.
 
 Units: metres and SAPIEN's world frame (z up, tray floor top at z = 0, tray centred on the
 origin with its length along x).
@@ -31,6 +32,8 @@ CAMERA_NEAR_M, CAMERA_FAR_M = 0.05, 3.0
 INSIDE_MARGIN_M = 0.01         # an object's centre of mass this far over a wall still lies in the tray ...
 INSIDE_BELOW_M = 0.005         # ... between this far below the floor ...
 INSIDE_ABOVE_WALL_M = 0.3      # ... and this far above the walls' top (a high pile)
+G = 9.81                       # m/s^2
+MIN_WEIGHT_SHARE = 0.1         # i lies on j when the contacts with j hold up at least this share of i's weight
 METALS = ("steel", "dark_steel", "brass", "aluminium", "lead")
 # a plane's visual and collision shape lie in its local y-z plane: turned about y, the plane is the floor
 _PLANE_Q = [0.7071068, 0.0, -0.7071068, 0.0]
@@ -55,6 +58,32 @@ def inside_tray(centre_of_mass: Sequence[float], tray_mm: Sequence[float]) -> bo
     x, y, z = (float(v) for v in centre_of_mass)
     return (abs(x) < length / 2 + INSIDE_MARGIN_M and abs(y) < width / 2 + INSIDE_MARGIN_M
             and -INSIDE_BELOW_M < z < wall + INSIDE_ABOVE_WALL_M)
+
+
+def support_pairs(contacts, index: dict[int, int], weights: dict[int, float], normal_deg: float,
+                  min_share: float = MIN_WEIGHT_SHARE) -> list[tuple[int, int]]:
+    """``(i, j)`` for every object i that bears weight on object j, from the PhysX
+    ``contacts`` of one simulation step (read once the objects rest): the upward force j's
+    contacts put on i is at least ``min_share`` of i's weight.
+
+    A contact point's ``impulse`` is what ``bodies[1]`` gives ``bodies[0]`` over the step
+    (along its normal, from 1 to 0); its vertical part says who holds up whom, so a long
+    object lying across a short one is oriented by the force, not by the heights of their
+    centres of mass. Points whose normal is more than ``normal_deg`` off vertical are side
+    contacts and carry no weight here. ``index`` maps a body's entity ``per_scene_id`` to its
+    object index (other bodies, the tray and the robot, are ignored); ``weights`` gives an
+    object's weight as an impulse over one step, ``m g dt``."""
+    cos_limit = np.cos(np.deg2rad(normal_deg))
+    lift: dict[tuple[int, int], float] = {}
+    for contact in contacts:
+        a, b = (index.get(body.entity.per_scene_id) for body in contact.bodies)
+        if a is None or b is None or a == b:
+            continue
+        up = sum(float(p.impulse[2]) for p in contact.points if abs(p.normal[2]) >= cos_limit)   # on a, from b
+        if up:
+            pair = (a, b) if up > 0 else (b, a)
+            lift[pair] = lift.get(pair, 0.0) + abs(up)
+    return sorted(pair for pair, force in lift.items() if force >= min_share * weights[pair[0]])
 
 
 def physics_material():

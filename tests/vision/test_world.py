@@ -9,7 +9,7 @@ import pytest
 
 from pipeline.params import load_params
 from pipeline.vision.catalogue import read_catalogue
-from pipeline.vision.world import Light, SceneLook, inside_tray
+from pipeline.vision.world import G, Light, SceneLook, inside_tray, support_pairs
 from tests.conftest import REPO
 
 TRAY = [360.0, 270.0, 45.0]
@@ -30,6 +30,43 @@ def test_a_scenes_look_and_light_depend_on_its_seed_alone(objects_dir):
     assert len(SceneLook.draw(7, classes, 0.08).objects) == 3
     light = Light.draw(np.random.default_rng(1), lighting)
     assert lighting.ambient[0] <= light.ambient <= lighting.ambient[1] and light.direction[2] == -1.0
+
+
+@pytest.mark.sim   # SAPIEN physics
+def test_weight_bearing_on_a_hand_made_stack():
+    """A bar resting across two blocks bears on both; a block beside another, touching it,
+    bears on nothing; a light plank whose end rests on a small cube bears on the cube (a
+    tenth of its weight or more), not the other way round."""
+    import sapien
+
+    sapien.physx.set_shape_config(contact_offset=0.001, rest_offset=0.0)
+    scene = sapien.Scene(systems=[sapien.physx.PhysxCpuSystem()])
+    dt = 1 / 240
+    scene.set_timestep(dt)
+    scene.add_ground(0.0, render=False)
+
+    def box(half, centre, density=1000.0):
+        builder = scene.create_actor_builder()
+        builder.add_box_collision(half_size=half, density=density)
+        builder.set_initial_pose(sapien.Pose(centre))
+        return builder.build()
+
+    actors = [box([0.02, 0.02, 0.02], [-0.05, 0.0, 0.02]),          # 0: block
+              box([0.02, 0.02, 0.02], [0.05, 0.0, 0.02]),           # 1: block
+              box([0.08, 0.01, 0.005], [0.0, 0.0, 0.045]),          # 2: the bar across 0 and 1
+              box([0.02, 0.02, 0.02], [0.05, 0.0401, 0.02]),        # 3: beside 1, touching it
+              box([0.004, 0.004, 0.004], [0.2, 0.0, 0.004]),        # 4: a small cube ...
+              box([0.15, 0.01, 0.002], [0.31, 0.0, 0.0098], 20.0)]  # 5: ... under a long light plank's end
+    for _ in range(240):
+        scene.step()
+    index = {a.per_scene_id: k for k, a in enumerate(actors)}
+    weights = {k: a.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent).mass * G * dt
+               for k, a in enumerate(actors)}
+    pairs = support_pairs(scene.get_contacts(), index, weights, normal_deg=50)
+    assert (2, 0) in pairs and (2, 1) in pairs
+    assert not any(3 in pair for pair in pairs)
+    assert (5, 4) in pairs and (4, 5) not in pairs
+    assert pairs == [(2, 0), (2, 1), (5, 4)]
 
 
 SCENE = [("Valve_Body", [0.03, -0.02, 0.02, 1.0, 0.0, 0.0, 0.0]),
