@@ -316,7 +316,7 @@ def check_vision(root: Path) -> None:
     names = yaml.safe_load((data / "yolo" / "data.yaml").read_text())["names"]
     assert scenes["classes_in_scenes"] == len(names) < scenes["classes_in_catalogue"]   # the head: the scenes' classes
     assert png(root / "reports" / "detector" / "confusion_matrix.png")
-    assert png(root / "reports" / "detector" / "test_predictions.png")
+    assert (root / "reports" / "detector" / "test_predictions.jpg").read_bytes()[:2] == b"\xff\xd8"   # a JPEG
 
 
 def check_grasp(root: Path) -> None:
@@ -349,11 +349,12 @@ def check_report(root: Path) -> None:
     reports = root / "reports"
     page = (reports / "index.html").read_text(encoding="utf-8")
     sources = re.findall(r'<img[^>]*\bsrc="([^"]+)"', page)
-    assert len(sources) >= 8 and all(s.startswith("data:image/png;base64,") for s in sources)
+    assert len(sources) >= 8 and all(s.startswith(("data:image/png;base64,", "data:image/jpeg;base64,"))
+                                     for s in sources)
     assert not re.search(r'(src|href)="(https?:)?//', page)          # opens offline
     readme = (reports / "README.md").read_text(encoding="utf-8")
     for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme):
-        assert png(reports / image), image
+        assert png(reports / image) or image == "detector/test_predictions.jpg", image
     plots = {p.name for p in (reports / "plots").glob("*.png")}
     assert {"align_curve.png", "graph_encoder_loss.png", "detector_curve.png",
             "comparison_plots_scores.png"} <= plots

@@ -65,7 +65,7 @@ def example_images(reports: Path, dirs: dict[str, str | Path] | None = None) -> 
             "scene": sorted(where["scenes"].glob("example_*.png")),
             "detected": sorted(where["detector"].glob("detected_*.png")),
             "confusion": sorted(where["detector"].glob("confusion_matrix.png")),
-            "predicted": sorted(where["detector"].glob("test_predictions.png")),
+            "predicted": sorted(where["detector"].glob("test_predictions.jpg")),
             "strips": sorted(where["grasp"].glob("*.png"))}
 
 

@@ -29,8 +29,9 @@ class DetectorResult:
     curve: list[dict]         # reports/detector_curve.csv rows
 
 
-PLOTS = {"confusion_matrix_normalized.png": "confusion_matrix.png",   # ultralytics' val plots -> reports (PNG)
-         "val_batch0_pred.jpg": "test_predictions.png", "val_batch0_labels.jpg": "test_labels.png"}
+PLOTS = {"confusion_matrix_normalized.png": "confusion_matrix.png",   # ultralytics' val plots -> reports
+         "val_batch0_pred.jpg": "test_predictions.jpg"}
+PLOT_WIDTH = 1500   # px: ultralytics draws its confusion matrix 3000 px wide
 
 
 @stage_flow("detector")
@@ -70,13 +71,18 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
 
 
 def copy_plots(run_dir: str, split: str, reports: Path) -> list[str]:
-    """ultralytics' plots of ``split`` (:data:`PLOTS`) into ``reports`` as PNG, under stable names."""
+    """ultralytics' plots of ``split`` (:data:`PLOTS`) into ``reports`` under stable names, at
+    most ``PLOT_WIDTH`` wide (they go into git and into the report page)."""
     written = []
     for source, name in PLOTS.items():
         image = cv2.imread(str(Path(run_dir).with_name(f"val_{split}") / source))
-        if image is not None:
-            cv2.imwrite(str(reports / name), image)
-            written.append(name)
+        if image is None:
+            continue
+        if image.shape[1] > PLOT_WIDTH:
+            height = round(image.shape[0] * PLOT_WIDTH / image.shape[1])
+            image = cv2.resize(image, (PLOT_WIDTH, height), interpolation=cv2.INTER_AREA)
+        cv2.imwrite(str(reports / name), image)
+        written.append(name)
     return written
 
 
