@@ -63,16 +63,19 @@ def inside_tray(centre_of_mass: Sequence[float], tray_mm: Sequence[float]) -> bo
 def support_pairs(contacts, index: dict[int, int], weights: dict[int, float], normal_deg: float,
                   min_share: float = MIN_WEIGHT_SHARE) -> list[tuple[int, int]]:
     """``(i, j)`` for every object i that bears weight on object j, from the PhysX
-    ``contacts`` of one simulation step (read once the objects rest): the upward force j's
-    contacts put on i is at least ``min_share`` of i's weight.
+    ``contacts`` of one simulation step (read once the objects rest): the net upward force
+    j's contacts put on i is at least ``min_share`` of i's weight.
 
     A contact point's ``impulse`` is what ``bodies[1]`` gives ``bodies[0]`` over the step
     (along its normal, from 1 to 0); its vertical part says who holds up whom, so a long
     object lying across a short one is oriented by the force, not by the heights of their
     centres of mass. Points whose normal is more than ``normal_deg`` off vertical are side
-    contacts and carry no weight here. ``index`` maps a body's entity ``per_scene_id`` to its
-    object index (other bodies, the tray and the robot, are ignored); ``weights`` gives an
-    object's weight as an impulse over one step, ``m g dt``."""
+    contacts and carry no weight here. Two objects hooked into each other (a key through a
+    gasket) push each other up at different points: the net force decides, and any longer
+    cycle loses its weakest pair, so the relation is a partial order that removal plans
+    can follow. ``index`` maps a body's entity ``per_scene_id`` to its object index (other
+    bodies, the tray and the robot, are ignored); ``weights`` gives an object's weight as
+    an impulse over one step, ``m g dt``."""
     cos_limit = np.cos(np.deg2rad(normal_deg))
     lift: dict[tuple[int, int], float] = {}
     for contact in contacts:
@@ -83,7 +86,26 @@ def support_pairs(contacts, index: dict[int, int], weights: dict[int, float], no
         if up:
             pair = (a, b) if up > 0 else (b, a)
             lift[pair] = lift.get(pair, 0.0) + abs(up)
-    return sorted(pair for pair, force in lift.items() if force >= min_share * weights[pair[0]])
+    shares = {(i, j): (force - lift.get((j, i), 0.0)) / weights[i] for (i, j), force in lift.items()}
+    above: dict[int, set[int]] = {}     # j -> the objects kept as lying on j
+
+    def reaches(start: int, goal: int) -> bool:   # goal lies on start, directly or through others
+        frontier, seen = [start], {start}
+        while frontier:
+            for i in above.get(frontier.pop(), ()):
+                if i == goal:
+                    return True
+                if i not in seen:
+                    seen.add(i)
+                    frontier.append(i)
+        return False
+
+    kept = []
+    for (i, j), share in sorted(shares.items(), key=lambda kv: (-kv[1], kv[0])):   # strongest first
+        if share >= min_share and not reaches(i, j):      # j lying on i already: a cycle
+            above.setdefault(j, set()).add(i)
+            kept.append((i, j))
+    return sorted(kept)
 
 
 def physics_material():

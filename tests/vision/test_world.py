@@ -32,6 +32,26 @@ def test_a_scenes_look_and_light_depend_on_its_seed_alone(objects_dir):
     assert lighting.ambient[0] <= light.ambient <= lighting.ambient[1] and light.direction[2] == -1.0
 
 
+def _contact(a: int, b: int, impulse_z: float, normal_z: float = 1.0):
+    """A PhysX contact stand-in: body a pushed up by ``impulse_z`` from body b."""
+    from types import SimpleNamespace
+
+    body = lambda k: SimpleNamespace(entity=SimpleNamespace(per_scene_id=100 + k))  # noqa: E731
+    point = SimpleNamespace(impulse=[0.0, 0.0, impulse_z], normal=[0.0, 0.0, normal_z])
+    return SimpleNamespace(bodies=[body(a), body(b)], points=[point])
+
+
+def test_hooked_objects_are_ordered_by_the_net_force_and_cycles_lose_their_weakest_pair():
+    index = {100 + k: k for k in range(6)}
+    weights = dict.fromkeys(range(6), 1.0)
+    contacts = [_contact(0, 1, 0.5), _contact(1, 0, 0.3),        # 0 and 1 hooked: 0 on 1 by 0.2 net
+                _contact(2, 3, 0.5), _contact(3, 4, 0.4), _contact(4, 2, 0.2),   # a 3-cycle
+                _contact(5, 0, 0.05),                            # too little of 5's weight
+                _contact(5, 1, 0.9, normal_z=0.1)]               # a side contact carries none
+    assert support_pairs(contacts, index, weights, normal_deg=50) == [(0, 1), (2, 3), (3, 4)]
+    assert support_pairs([_contact(1, 0, -0.4)], index, weights, normal_deg=50) == [(0, 1)]   # by the sign
+
+
 @pytest.mark.sim   # SAPIEN physics
 def test_weight_bearing_on_a_hand_made_stack():
     """A bar resting across two blocks bears on both; a block beside another, touching it,
