@@ -906,6 +906,8 @@ stages:
       - scenes.camera.fovy_deg
       - scenes.support_normal_deg
       - scenes.colour_jitter
+      - scenes.lighting
+      - scenes.shadows
     outs:
       - ${paths.grasp_episodes}:
           cache: false

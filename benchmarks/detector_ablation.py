@@ -4,7 +4,7 @@ Trains YOLO11-seg with the default profile's ``detector`` params on ``data/scene
 once per variant and prints, per variant, the test split's mask and box mAP50 overall,
 over parts smaller than ``--small-mm`` and the training seconds. A variant sets:
 
-- ``head``: ``scenes`` (the classes the scenes hold, what the stage trains) or
+- ``head``: ``scenes`` (the classes the dataset's labels use: those the scenes hold) or
   ``catalogue`` (every catalogue class, the design before it; the labels are renumbered
   in a scratch copy);
 - ``augment``: ``topdown`` (params.yaml's ``detector.augment``) or ``upright``
@@ -71,12 +71,12 @@ def main() -> int:
     parser.add_argument("--variants", default="catalogue:upright,scenes:upright,scenes:topdown",
                         help="comma-separated head:augment pairs")
     parser.add_argument("--epochs", type=int, default=None, help="default: detector.epochs")
-    parser.add_argument("--small-mm", type=float, default=20.0, help="a part this small (longest side) is small")
+    parser.add_argument("--small-mm", type=float, default=None, help="default: detector.small_part_mm")
     args = parser.parse_args()
     params = load_params()
     data = Path(params.paths.scenes) / "yolo" / "data.yaml"
     classes = read_catalogue(params.paths.objects)
-    small = small_class_names(classes, args.small_mm)
+    small = small_class_names(classes, args.small_mm or params.detector.small_part_mm)
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
         for variant in args.variants.split(","):

@@ -1,8 +1,8 @@
 """DVC stage `detector`: data/scenes/yolo -> models/detector/ (YOLO11-seg weights as
 safetensors + detector.json), reports/detector.json (box and mask mAP on the held-out
 scenes, per class and over small parts), the training curve reports/detector_curve.csv,
-and in reports/detector/ detection examples, the confusion matrix and a batch of test
-images with predicted and true masks."""
+and in reports/detector/ detection examples, the confusion matrix and a batch of images
+with the predicted masks (of the scored split: test, or val without test scenes)."""
 
 import csv
 import io

@@ -88,9 +88,9 @@ def detector_percepts(observation: Observation, detector, conf: float, min_pixel
     at confidence ``conf`` or more, most confident first; a mask mostly inside a more
     confident one is dropped (the same object seen twice).
 
-    Target-aware: when no mask of the ``target`` class reaches ``conf``, its most confident
-    mask down to ``target_conf`` is kept too, and replaces the kept masks it mostly covers
-    (the same object, taken for another class)."""
+    Target-aware (``target`` and ``target_conf`` given): when no kept mask is of the
+    ``target`` class, its most confident mask down to ``target_conf`` is kept too, and
+    replaces the kept masks it mostly covers (the same object, taken for another class)."""
     floor = conf if target is None or target_conf is None else min(conf, target_conf)
     detections = sorted(detector.detect(observation.rgb[..., ::-1].copy(), conf=floor), key=lambda d: -d.confidence)
     kept = []
@@ -99,7 +99,7 @@ def detector_percepts(observation: Observation, detector, conf: float, min_pixel
         if d.confidence < conf or area < min_pixels or any((d.mask & k.mask).sum() > 0.5 * area for k in kept):
             continue
         kept.append(d)
-    if target is not None and not any(d.name == target for d in kept):
+    if target is not None and target_conf is not None and not any(d.name == target for d in kept):
         weak = next((d for d in detections if d.name == target and d.mask.sum() >= min_pixels), None)
         if weak is not None:
             area = int(weak.mask.sum())

@@ -90,10 +90,11 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> list[float]:
 
 
 class Studio:
-    """The render scene, floor, camera and light that every stacked scene of a process
-    reuses: a new ``sapien.Scene`` and camera cost seconds of pipeline set-up on the CPU
-    renderer, while swapping the visual actors in one scene costs milliseconds. Physics
-    never runs here (each stacked scene has a fresh physics world of its own)."""
+    """The render scene, camera and light that every stacked scene of a process reuses (a
+    scene brings its own tray and floor, in its colours): a new ``sapien.Scene`` and camera
+    cost seconds of pipeline set-up on the CPU renderer, while swapping the visual actors in
+    one scene costs milliseconds. Physics never runs here (each stacked scene has a fresh
+    physics world of its own)."""
 
     def __init__(self, params: ScenesParams):
         import sapien

@@ -50,6 +50,9 @@ DETECTIONS = [_detection("Beaker", 0.9, _box(0, 0, 10, 10)),
 def test_threshold_and_duplicates_without_a_target():
     percepts = detector_percepts(_observation(), FakeDetector(DETECTIONS), conf=0.25, min_pixels=5)
     assert [(p.label, p.truth) for p in percepts] == [("Beaker", 0), ("Valve_Cone", 1)]
+    off = detector_percepts(_observation(), FakeDetector(DETECTIONS), conf=0.25, min_pixels=5, target="Steel_Ball",
+                            target_conf=None)           # target-aware perception off
+    assert [(p.label, p.truth) for p in off] == [("Beaker", 0), ("Valve_Cone", 1)]
 
 
 def test_a_weak_target_detection_is_kept_and_replaces_the_mask_it_covers():
