@@ -292,7 +292,8 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with
                              # working linked fingers here (docs/grasping.md)
   sim_backend: physx_cpu     # physx_cpu | physx_cuda (ManiSkill's GPU backend; the detector then runs on CUDA too)
-  sim_hz: 100                # physics steps a second
+  sim_hz: 200                # physics steps a second (at 100 the closing fingers move about 2 mm a step and
+                             # ride over a 1.5 mm gasket's edge)
   control_hz: 20             # arm commands a second (pd_joint_pos)
   contact_offset_mm: 2.0     # PhysX contact offset in the task
   robot_base_xyz_m: [-0.55, 0.0, 0.0]   # the Panda's base, facing +x, beside the tray's short side
@@ -321,7 +322,7 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
     max_targets: 4           # a multi-hop answer's first targets kept
     prefer_buried: true      # run a case in the scenes where its first target is most buried
     answers: predicted       # predicted: the QA model's answers drive the robot | gold: the reference answers
-  gripper:                   # top-down grasps for the Panda hand (geometry from its collision shapes)
+  gripper:                   # antipodal grasps for the Panda hand (geometry from its collision shapes)
     max_width_mm: 76         # the fingers open 80 mm
     finger_depth_mm: [15, 8] # grip depths below the object's top tried, deepest first
     finger_width_mm: 22
@@ -329,12 +330,17 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
     finger_step_mm: 15
     finger_upper_thickness_mm: 26   # ... and above (the Panda finger's outer bend)
     clearance_mm: 1.0
+    preshape_margin_mm: 4.0  # each finger opens this much wider than span / 2 + clearance (checked there too)
     tip_below_tcp_mm: 9.5    # ManiSkill's panda_hand_tcp sits this far above the fingertips
     floor_gap_mm: 0.3        # fingertips stop this far above the tray floor (washers are 1.6 mm thick)
     max_contact_points: 400  # tolerated scene points in the open gripper's volume (pushing neighbours aside);
                              # collision-free candidates always rank first
     angles: 16               # closing directions tried
     offsets: 5               # grasp centres along the object's long axis
+    antipodal_deg: 30        # both contacts' outline normals within this of the closing line: a friction cone
+                             # well inside PhysX's (pads 2.0 and parts 0.8 average to 1.4, 54 deg), for the
+                             # outline's noise
+    tilt_deg: 20             # the tilted family leans the approach this far off vertical, to either side (0: off)
   occlusion:                 # the geometric planner's "lies on" estimate from masks and depth
     border_px: 3
     height_margin_mm: 4.0

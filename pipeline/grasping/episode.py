@@ -25,7 +25,7 @@ import torch
 
 from pipeline.grasping.cases import PlanningCase
 from pipeline.grasping.execution import Executor
-from pipeline.grasping.grasp_pose import GraspPose, grasp_candidates
+from pipeline.grasping.grasp_pose import GraspPose, by_family, grasp_candidates, shortlist
 from pipeline.grasping.occlusion import blockers, optimal_next
 from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts, target_seen
 from pipeline.grasping.planners import Planner, PlanningState
@@ -33,7 +33,7 @@ from pipeline.grasping.task import CAMERA
 from pipeline.params.grasp import GraspParams
 
 MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is about 95 pixels)
-REACH_CHECKS = 8        # best grasp candidates tested for a collision-free arm pose
+REACH_CHECKS = 3        # best grasp candidates of each family tested for a collision-free arm pose
 FLOOR_POINT_M = 0.001   # scene points lower than this are the tray floor
 SAME_SPOT_M = 0.015     # a mask centred this close to a failed pick is taken for the same object
 TELEPORT_SETTLE_S = 1.0  # simulated after a teleported removal, before the next picture (a pick's lift, move
@@ -79,6 +79,7 @@ class Operation:
     held_at_close: bool | None = None   # the fingers held it once closed (physical picks that closed)
     target_visible: bool | None = None  # a copy of the target showed in the frame (simulator's segmentation)
     target_found: bool | None = None    # a percept of the target's class lay over a visible copy
+    family: str | None = None           # the grasp family executed (grasp_pose.FAMILIES; None: no grasp ran)
 
     def record(self) -> dict:
         return dict(self.__dict__)
@@ -186,8 +187,7 @@ class EpisodeRunner:
         ``executor`` teleport removes each chosen object without a grasp."""
         torch.manual_seed(0)
         self.env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
-        self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m,
-                                 self.params.gripper.clearance_mm * 1e-3)
+        self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m, self.params.gripper)
         self._settle(self.params.settle_s)
         self.executor.go_to_place()
         memory = FailureMemory()
@@ -261,6 +261,7 @@ class EpisodeRunner:
         grasp, operation.reason = self._grasp(points, observation, percept, operation.attempt)
         if grasp is None:
             return
+        operation.family = grasp.family
         outcome = self.executor.pick(grasp, truth)
         operation.steps, operation.reason = outcome.steps, outcome.reason
         operation.held_at_close = outcome.held_at_close
@@ -287,8 +288,9 @@ class EpisodeRunner:
 
     def _grasp(self, points: np.ndarray, observation: Observation, percept: Percept,
                attempt: int) -> tuple[GraspPose | None, str]:
-        """The ``attempt``-th best reachable grasp (0: the best; a retry on the same object
-        tries the next candidate, not the one that just failed), or None and why not."""
+        """The grasp for the ``attempt``-th pick of this object (0: the best reachable one; a
+        retry on the same object moves to another grasp family, :func:`by_family`), or
+        None and why not."""
         valid = observation.depth_m > 0
         mine = percept.mask & valid
         # the floor itself is not an obstacle (fingertips may touch it), the walls are
@@ -296,5 +298,5 @@ class EpisodeRunner:
         ranked = grasp_candidates(points[mine], points[others][::4], self.params.gripper, enough=REACH_CHECKS)
         if not ranked:
             return None, "no collision-free grasp"
-        ranked = [r for r in map(self.executor.reachable, ranked[:REACH_CHECKS]) if r is not None]
-        return (ranked[attempt % len(ranked)], "") if ranked else (None, "no reachable grasp")
+        ranked = [r for r in map(self.executor.reachable, shortlist(ranked, REACH_CHECKS)) if r is not None]
+        return (by_family(ranked, attempt), "") if ranked else (None, "no reachable grasp")

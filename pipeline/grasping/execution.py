@@ -1,8 +1,8 @@
 """Execute: plan and run the arm's motions with mplib, through ManiSkill's own Panda motion
 planning solver (``mani_skill.examples.motionplanning``), in ``pd_joint_pos`` control.
 
-One pick = pre-grasp above the object, a straight descent to the grasp, an IK correction
-of the last millimetres, close, a straight lift, a move to the place pose outside the
+One pick = pre-grasp back along the approach (straight down or tilted), a straight move in
+to the grasp, an IK correction of the last millimetres, close, a straight lift, a move to the place pose outside the
 tray, open. Every move is a screw motion where one exists (straight, deterministic) and
 RRT-Connect otherwise. The tray is in mplib's collision world as boxes; the grasp pose
 itself was collision-checked against the scene cloud (``grasp_pose``).
@@ -18,14 +18,14 @@ from dataclasses import dataclass
 import numpy as np
 import sapien
 
-from pipeline.grasping.grasp_pose import GraspPose
+from pipeline.grasping.grasp_pose import GraspPose, finger_opening
+from pipeline.params.grasp import GripperParams
 from pipeline.vision.world import MM, tray_boxes
 
 PRE_GRASP_M = 0.08     # above the grasp, along the approach
 REFINE_STEPS = 8      # control steps at the grasp pose before closing (millimetre parts need the precision)
 HOLD_MARGIN_M = 0.02      # a held object's centre of mass is at least this far above the tray walls
 FINGER_RANGE_M = (-0.01, 0.04)   # ManiSkill's Panda gripper action -1..1 maps to these finger positions
-PRESHAPE_MARGIN_M = 0.004        # each finger opens this much wider than the grasp needs
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class Executor:
     """Motions of one env's Panda. ``place_xyz`` is where picked objects are released,
     outside the tray (and outside the camera's view, so the arm waits there to perceive)."""
 
-    def __init__(self, env, place_xyz: list[float], lift_m: float, clearance_m: float = 0.001):
+    def __init__(self, env, place_xyz: list[float], lift_m: float, gripper: GripperParams):
         import mplib.pymp as pymp
         from mani_skill.examples.motionplanning.panda.motionplanner import PandaArmMotionPlanningSolver
 
@@ -64,7 +64,7 @@ class Executor:
         self.wall = self.base.config.tray_mm[2] * MM
         self.place = sapien.Pose(place_xyz, [0.0, 1.0, 0.0, 0.0])   # hand pointing down
         self.lift_m = lift_m
-        self.base_clearance = clearance_m
+        self.gripper = gripper
 
     def _steps(self) -> int:
         return int(self.solver.elapsed_steps)
@@ -96,10 +96,10 @@ class Executor:
 
     def _preshape(self, grasp: GraspPose) -> float:
         """The finger position (m, per finger) that opens the hand just wider than the span
-        it closes on, as the grasp's collision check assumed (fully open, 80 mm, the
-        fingers would hit neighbours and walls)."""
-        clearance = self.base_clearance
-        return float(min(FINGER_RANGE_M[1], grasp.width / 2 + clearance + PRESHAPE_MARGIN_M))
+        it closes on, where the grasp's collision check put the fingers
+        (:func:`~pipeline.grasping.grasp_pose.finger_opening`; fully open, 80 mm, they
+        would hit neighbours and walls)."""
+        return float(min(FINGER_RANGE_M[1], finger_opening(grasp.width, self.gripper)))
 
     @staticmethod
     def _gripper_action(position: float) -> float:

@@ -31,7 +31,7 @@ from pipeline.grasping.cases import (
     read_predictions,
     scenes_for_case,
 )
-from pipeline.grasping.metrics import isolated_figures, per_class, summarise
+from pipeline.grasping.metrics import isolated_figures, per_class, per_family, summarise
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.grasp import GraspParams
 from pipeline.params.parallel import ParallelParams
@@ -212,7 +212,8 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
                            name, kinds["all"]["opr"])
     isolated = isolated_figures([r for r in records if r["kind"] == "isolated"])
     metrics = {**_flat(summary), **{f"isolated/{k}": isolated[k] for k in ("first_pick_success", "held")},
-               "settings": summary, "per_class": per_class(episodes), "isolated": isolated,
+               "settings": summary, "per_class": per_class(episodes),
+               "per_family": per_family(episodes), "isolated": isolated,
                "cases": [{"id": c.id, "kind": c.kind, "question": c.question, "targets": list(c.targets),
                           "gold": c.gold} for c in cases],
                "runs_per_case": params.cases.runs, "max_grasps_per_target": params.max_grasps_per_target,

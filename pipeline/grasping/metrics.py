@@ -142,6 +142,27 @@ def per_class(records: list[dict]) -> dict:
     return out
 
 
+def per_family(records: list[dict]) -> dict:
+    """Grasp success per grasp family executed (:data:`pipeline.grasping.grasp_pose.FAMILIES`)
+    under the physical executor, every setting together, on first picks at a spot and on
+    retries apart (``{family: {"operations", "success", "success_ci95", "retries",
+    "retry_success", "retry_success_ci95"}}``); operations that ran no grasp are left out."""
+    ops: dict[str, list[dict]] = {}
+    for r in records:
+        if r.get("executor", "physical") == "physical":
+            for o in r["operations"]:
+                if o.get("family"):
+                    ops.setdefault(o["family"], []).append(o)
+    out = {}
+    for family, group in sorted(ops.items()):
+        retries = [o for o in group if o.get("attempt", 0) > 0]
+        figures = {"operations": len(group), "retries": len(retries)}
+        _with_rate(figures, "success", sum(o["success"] for o in group), len(group))
+        _with_rate(figures, "retry_success", sum(o["success"] for o in retries), len(retries))
+        out[family] = figures
+    return out
+
+
 def isolated_figures(records: list[dict]) -> dict:
     """The isolated-grasp benchmark (episodes of kind ``isolated``: one object alone in the
     tray at a rest pose, :func:`pipeline.grasping.cases.isolated_cases`), per class and over

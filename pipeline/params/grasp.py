@@ -25,7 +25,7 @@ class CasesParams(Section):
 
 
 class GripperParams(Section):
-    """Top-down grasps (geometry from the Panda hand's collision shapes)."""
+    """Antipodal grasps, upright and tilted (geometry from the Panda hand's collision shapes)."""
 
     max_width_mm: Positive             # widest object span the fingers close on (Panda opens 80 mm)
     finger_depth_mm: Annotated[list[Positive], Field(min_length=1)]   # reach below an object's top, deepest
@@ -35,11 +35,14 @@ class GripperParams(Section):
     finger_step_mm: Positive
     finger_upper_thickness_mm: Positive   # ... and above that (a Panda finger widens outwards)
     clearance_mm: Annotated[float, Field(ge=0)]       # free space wanted around each finger
+    preshape_margin_mm: Annotated[float, Field(ge=0)]  # each finger opens this much wider than span + clearance
     tip_below_tcp_mm: Annotated[float, Field(ge=0)]   # the fingertips' lowest point below the tool centre point
     floor_gap_mm: Annotated[float, Field(gt=-5)]      # fingertips stop this far above the floor (< 0: pressed)
     max_contact_points: Annotated[int, Field(ge=0)]   # a grasp touching more scene points is in collision
     angles: Annotated[int, Field(ge=1)]               # closing directions tried (over 180 deg)
     offsets: Annotated[int, Field(ge=1), rule(lambda v: v % 2 == 1, "odd")]   # centres along the long axis
+    antipodal_deg: Annotated[float, Field(gt=0, le=90)]   # a contact's outline normal within this of the closing line
+    tilt_deg: Annotated[float, Field(ge=0, lt=60)]        # tilted family: approach this far off vertical (0: none)
 
 
 class OcclusionParams(Section):

@@ -21,6 +21,7 @@ from pipeline.grasping.metrics import (
     failure_kind,
     isolated_figures,
     per_class,
+    per_family,
     summarise,
     summarise_episodes,
 )
@@ -148,6 +149,21 @@ def test_teleport_settings_are_named_apart_and_per_class_is_physical_only():
     assert list(summary) == ["oracle/ground_truth", "oracle/ground_truth@teleport"]
     assert summary["oracle/ground_truth@teleport"]["all"]["opr"] == 1.0
     assert per_class([physical, teleport])["x"]["operations"] == 1
+
+
+def test_per_family_counts_physical_grasps_that_ran_and_their_retries_apart():
+    def op(family, attempt, success):
+        return {**operation(True, success), "family": family, "attempt": attempt}
+
+    physical = {"planner": "geometric", "perception": "ground_truth", "kind": "single", "reached": [True],
+                "steps": [4], "optimal_steps": [1],
+                "operations": [op("top", 0, False), op("tilted", 1, True), op("top", 0, True), op(None, 0, False)]}
+    teleport = {**physical, "executor": "teleport", "operations": [op("top", 0, True)]}
+    figures = per_family([physical, teleport])
+    assert set(figures) == {"top", "tilted"}
+    assert figures["top"]["operations"] == 2 and figures["top"]["success"] == 0.5 and figures["top"]["retries"] == 0
+    assert figures["top"]["retry_success"] is None
+    assert figures["tilted"]["retries"] == 1 and figures["tilted"]["retry_success"] == 1.0
 
 
 def test_intervals():
