@@ -292,7 +292,7 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with
                              # working linked fingers here (docs/grasping.md)
   sim_backend: physx_cpu     # physx_cpu | physx_cuda (ManiSkill's GPU backend; the detector then runs on CUDA too)
-  sim_hz: 200                # physics steps a second (at 100 the closing fingers move about 2 mm a step and
+  sim_hz: 400                # physics steps a second (at 100 the closing fingers move about 2 mm a step and
                              # ride over a 1.5 mm gasket's edge)
   control_hz: 20             # arm commands a second (pd_joint_pos)
   contact_offset_mm: 2.0     # PhysX contact offset in the task
@@ -315,6 +315,10 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
                              # tray at up to this many of its rest poses there (lying on the floor only; seeded
                              # order), picked by the geometric planner from ground truth (per-class success, the
                              # gripper's limits); 0: off
+  clutter_picks: 2           # the in-clutter grasp benchmark: up to this many free objects of each class in the test
+                             # scenes (nothing lies on them) picked once each from the scene's initial state, from
+                             # ground truth (per-class success in clutter, apart from planning); 0: off; null:
+                             # every free object
   cases:
     single: 6                # single-hop planning cases (paper 10)
     multi: 4                 # multi-hop planning cases (paper 10)

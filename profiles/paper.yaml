@@ -47,3 +47,4 @@ grasp.cases.single: 10
 grasp.cases.multi: 10
 grasp.cases.runs: 10
 grasp.workers: 8
+grasp.clutter_picks: null    # every free object of the test scenes picked once

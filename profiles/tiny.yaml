@@ -56,4 +56,5 @@ grasp.cases.runs: 1
 grasp.cases.answers: gold
 grasp.max_grasps_per_target: 2
 grasp.isolated_poses: 1
+grasp.clutter_picks: 1
 grasp.frame_strips: 1

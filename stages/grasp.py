@@ -1,10 +1,11 @@
 """DVC stage `grasp`: QA answers on the held-out products (reports/predictions/test.json)
 -> grasp plans run by a Panda in ManiSkill on the scenes stage's held-out scenes, with the
 detector of models/detector or ground-truth masks, under the physical and the perfect-grasp
-executor, and every test-scene class alone in the tray -> reports/grasp_metrics.json (OPR,
-decision OPR, steps, grasp and target success with 95 % intervals and a failure tally per
-planner, perception, executor and case kind; the isolated-grasp benchmark) and
-reports/grasp/ (every episode's record and frame strips of a few)."""
+executor, every test-scene class alone in the tray, and free objects of the test scenes
+picked once in their scene -> reports/grasp_metrics.json (OPR, decision OPR, steps, grasp
+and target success with 95 % intervals and a failure tally per planner, perception,
+executor and case kind; success per grasp family; the isolated and in-clutter grasp
+benchmarks) and reports/grasp/ (every episode's record and frame strips of a few)."""
 
 from pathlib import Path
 

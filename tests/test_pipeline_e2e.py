@@ -338,8 +338,13 @@ def check_grasp(root: Path) -> None:
     assert metrics["geometric/ground_truth/single/target_recall"] in (None, 1.0)   # the simulator sees all it shows
     alone = metrics["isolated"]                               # every class of the test scene alone, one pose each
     assert alone["poses"] == len(alone["classes"]) >= 1 and 0.0 <= alone["held"] <= 1.0
+    crowd = metrics["clutter"]                                # one free object a class of the test scene, in it
+    assert crowd["poses"] == len(crowd["classes"]) >= 1 and crowd["picks"] <= crowd["poses"]
+    assert metrics["clutter/first_pick_success"] == crowd["first_pick_success"]
+    assert set(metrics["per_family"]) <= {"top", "floor", "tilted"}
     episodes = json.loads((root / "reports" / "grasp" / "episodes.json").read_text())
-    assert len(episodes) == sum(s["all"]["episodes"] for s in metrics["settings"].values()) + alone["poses"]
+    assert len(episodes) == (sum(s["all"]["episodes"] for s in metrics["settings"].values()) + alone["poses"]
+                             + crowd["poses"])
     strips = list((root / "reports" / "grasp").glob("*.png"))
     assert strips and png(strips[0])
 

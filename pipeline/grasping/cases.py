@@ -59,11 +59,13 @@ def read_predictions(path: str | Path) -> list[dict]:
 @dataclass(frozen=True)
 class PlanningCase:
     id: str
-    kind: str                      # single | multi (from a QA answer) | isolated (the grasp benchmark)
+    kind: str                      # single | multi (from a QA answer) | isolated | clutter (the grasp benchmarks)
     question: str
     product: str
     targets: tuple[str, ...]       # grasp targets, in order
     gold: str                      # the reference answer (for the record)
+    object: int | None = None      # clutter: the scene object the one pick is aimed at
+    budget: int | None = None      # grasp operations a target may take (None: grasp.max_grasps_per_target)
 
 
 def _graspable(answer: str, present: set[str]) -> list[str]:
@@ -151,4 +153,29 @@ def isolated_cases(scenes: list[dict], poses: int, seed: int) -> list[tuple[Plan
                           "seed": scene["seed"], "objects": [{**o, "object": 0}], "on": []}
             out.append((PlanningCase(f"isolated_{name}_{k}", "isolated", "", scene["family"], (name,), name),
                         annotation))
+    return out
+
+
+def clutter_cases(scenes: list[dict], per_class: int | None, seed: int) -> list[tuple[PlanningCase, dict]]:
+    """The in-clutter grasp benchmark: free objects of the test-split scenes (in the scene,
+    nothing lies on them), each picked once from the scene's initial state; up to
+    ``per_class`` of each class (None: every one), chosen in seeded order.
+
+    Returns ``(case, annotation)`` pairs: a one-target case ``clutter_<class>_<k>`` of kind
+    ``clutter`` aimed at the scene object ``object`` with a budget of one pick, and the
+    scene's own annotation.
+    """
+    found: dict[str, list[tuple[dict, dict]]] = {}
+    for scene in sorted((s for s in scenes if s["split"] == "test"), key=lambda s: s["scene"]):
+        under = {j for _, j in scene["on"]}
+        for o in scene["objects"]:
+            if o["pose"] is not None and o["object"] not in under:
+                found.setdefault(o["name"], []).append((scene, o))
+    out = []
+    for name, picks in sorted(found.items()):
+        order = np.random.default_rng([seed, zlib.crc32(f"clutter {name}".encode())]).permutation(len(picks))
+        for k, i in enumerate(order if per_class is None else order[:per_class]):
+            scene, o = picks[i]
+            out.append((PlanningCase(f"clutter_{name}_{k}", "clutter", "", scene["family"], (name,), name,
+                                     object=o["object"], budget=1), scene))
     return out

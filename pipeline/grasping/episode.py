@@ -93,7 +93,7 @@ class EpisodeResult:
     planner: str
     perception: str
     executor: str                # physical | teleport
-    budget: int                  # grasp operations a target may take (max_grasps_per_target)
+    budget: int                  # grasp operations a target may take (the case's, else max_grasps_per_target)
     targets: list[str]
     reached: list[bool] = field(default_factory=list)
     steps: list[int] = field(default_factory=list)          # grasp operations per target
@@ -191,14 +191,15 @@ class EpisodeRunner:
         self._settle(self.params.settle_s)
         self.executor.go_to_place()
         memory = FailureMemory()
+        budget = case.budget or self.params.max_grasps_per_target
         result = EpisodeResult(case.id, case.kind, annotation["scene"], planner.name, perception, executor,
-                               self.params.max_grasps_per_target, list(case.targets))
+                               budget, list(case.targets))
         for target in case.targets:
             self._tidy()
             copies = self._copies(target)
             result.optimal_steps.append(min((len(blockers(self.base.support(), t)) + 1 for t in copies), default=0))
             steps, reached = 0, False
-            while steps < self.params.max_grasps_per_target and not reached and self._copies(target):
+            while steps < budget and not reached and self._copies(target):
                 operation = self._operation(target, planner, perception, executor == "teleport", memory,
                                             result.frames if frames else None, steps + 1)
                 if operation is None:

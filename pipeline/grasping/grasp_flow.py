@@ -26,12 +26,13 @@ from pipeline.distributed.fan_out import describe, fan_out
 from pipeline.errors import AssemMateError
 from pipeline.grasping.cases import (
     PlanningCase,
+    clutter_cases,
     isolated_cases,
     planning_cases,
     read_predictions,
     scenes_for_case,
 )
-from pipeline.grasping.metrics import isolated_figures, per_class, per_family, summarise
+from pipeline.grasping.metrics import per_class, per_family, pick_benchmark_figures, summarise
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.grasp import GraspParams
 from pipeline.params.parallel import ParallelParams
@@ -78,7 +79,11 @@ def _runner(classes: list[ObjectClass], objects_dir: str, scenes: ScenesParams, 
     return _RUNNER
 
 
-def _planner(name: str, params: GraspParams):
+def _planner(name: str, params: GraspParams, case: PlanningCase):
+    if name == "chosen":      # the in-clutter benchmark: the case's own object
+        from pipeline.grasping.planners import ChosenObjectPlanner
+
+        return ChosenObjectPlanner(case.object)
     if name not in _PLANNERS:
         from pipeline.grasping.mllm import MllmPlanner
         from pipeline.grasping.planners import GeometricPlanner, OraclePlanner
@@ -97,7 +102,7 @@ def run_chunk(specs: list[EpisodeSpec], classes: list[ObjectClass], objects_dir:
     for spec in specs:
         annotation = spec.annotation or json.loads((Path(scenes_dir) / "annotations" / spec.scene).read_text())
         start = time.perf_counter()
-        result = runner.run(spec.case, annotation, _planner(spec.planner, params), spec.perception,
+        result = runner.run(spec.case, annotation, _planner(spec.planner, params, spec.case), spec.perception,
                             spec.executor, frames=spec.frames)
         record = {**result.record(), "run": spec.run, "question": spec.case.question,
                   "seconds": round(time.perf_counter() - start, 2), "pid": os.getpid()}
@@ -181,6 +186,9 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     alone = isolated_cases(annotations, params.isolated_poses, seed)
     specs += [EpisodeSpec(case, annotation["scene"], "geometric", "ground_truth", "physical", 0, False, annotation)
               for case, annotation in alone]
+    cluttered = [] if params.clutter_picks == 0 else clutter_cases(annotations, params.clutter_picks, seed)
+    specs += [EpisodeSpec(case, f"{annotation['scene']}.json", "chosen", "ground_truth", "physical", 0, False)
+              for case, annotation in cluttered]
     use_detector = "detector" in params.perception
     if use_detector:
         from pipeline.vision.detector import check_detector_classes
@@ -188,9 +196,10 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
         check_detector_classes(detector_dir, {c.name for c in classes},
                                {o["name"] for a in annotations if a["split"] == "test" for o in a["objects"]})
     chunks = [specs[i::params.workers * 3] for i in range(min(len(specs), params.workers * 3))]
-    logger.info("%d cases (%d single-hop, %d multi-hop) and %d isolated grasps -> %d episodes in %d tasks on %s",
-                len(cases), sum(c.kind == "single" for c in cases), sum(c.kind == "multi" for c in cases),
-                len(alone), len(specs), len(chunks), describe(parallel, params.workers))
+    logger.info("%d cases (%d single-hop, %d multi-hop), %d isolated and %d in-clutter grasps -> %d episodes in %d "
+                "tasks on %s", len(cases), sum(c.kind == "single" for c in cases),
+                sum(c.kind == "multi" for c in cases), len(alone), len(cluttered), len(specs), len(chunks),
+                describe(parallel, params.workers))
     run = functools.partial(run_chunk, classes=classes, objects_dir=objects_dir, scenes_dir=scenes_dir,
                             scenes=scenes, params=params, detector_dir=detector_dir if use_detector else None,
                             frames_dir=frames_dir)
@@ -202,16 +211,19 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
     except Exception as e:   # a simulator error or a crashed worker, after its retry
         raise GraspRunError(f"grasp episodes failed: {type(e).__name__}: {e}") from None
     records = [r for chunk in done for r in chunk]
-    records.sort(key=lambda r: (r["kind"] == "isolated", r["executor"], r["planner"], r["perception"], r["case"],
-                                r["run"]))
-    episodes = [r for r in records if r["kind"] != "isolated"]
+    benchmarks = ("isolated", "clutter")
+    records.sort(key=lambda r: (r["kind"] in benchmarks, r["kind"], r["executor"], r["planner"], r["perception"],
+                                r["case"], r["run"]))
+    episodes = [r for r in records if r["kind"] not in benchmarks]
     summary = summarise(episodes, params.max_grasps_per_target)
     for name, kinds in summary.items():     # by construction (planners.OraclePlanner): a miss is a bug
         if name.startswith("oracle/") and name.endswith("@teleport") and kinds["all"]["opr"] not in (None, 1.0):
             logger.warning("%s: OPR %.3f, not 1: the oracle's choice was not optimal under the perfect executor",
                            name, kinds["all"]["opr"])
-    isolated = isolated_figures([r for r in records if r["kind"] == "isolated"])
+    isolated = pick_benchmark_figures([r for r in records if r["kind"] == "isolated"])
+    clutter = pick_benchmark_figures([r for r in records if r["kind"] == "clutter"])
     metrics = {**_flat(summary), **{f"isolated/{k}": isolated[k] for k in ("first_pick_success", "held")},
+               "clutter/first_pick_success": clutter["first_pick_success"], "clutter": clutter,
                "settings": summary, "per_class": per_class(episodes),
                "per_family": per_family(episodes), "isolated": isolated,
                "cases": [{"id": c.id, "kind": c.kind, "question": c.question, "targets": list(c.targets),

@@ -163,11 +163,13 @@ def per_family(records: list[dict]) -> dict:
     return out
 
 
-def isolated_figures(records: list[dict]) -> dict:
-    """The isolated-grasp benchmark (episodes of kind ``isolated``: one object alone in the
-    tray at a rest pose, :func:`pipeline.grasping.cases.isolated_cases`), per class and over
-    all: ``first_pick_success`` (its first pick held it) and ``held`` (held within the picks
-    the robot gives one object), each with its 95 % interval, the picks and their failure
+def pick_benchmark_figures(records: list[dict]) -> dict:
+    """A grasp benchmark's figures: the isolated one (episodes of kind ``isolated``: one
+    object alone in the tray at a rest pose, :func:`pipeline.grasping.cases.isolated_cases`)
+    or the in-clutter one (kind ``clutter``: one free object of a test scene picked once,
+    :func:`pipeline.grasping.cases.clutter_cases`), per class and over all:
+    ``first_pick_success`` (its first pick held it) and ``held`` (held within the picks the
+    robot gives one object), each with its 95 % interval, the picks and their failure
     tally. An object no pick was tried on (too little of it in view) counts as not held."""
     def figures(group: list[dict]) -> dict:
         operations = [o for r in group for o in r["operations"]]

@@ -10,6 +10,9 @@ All three implement :class:`Planner` (``choose(state) -> Choice``):
   ``geometric`` and is counted.
 - ``oracle``: the simulator's support relation, i.e. a shortest removal plan by
   definition (the reference OPR is measured against).
+
+:class:`ChosenObjectPlanner` serves the in-clutter grasp benchmark: it always picks one
+given scene object.
 """
 
 from __future__ import annotations
@@ -107,3 +110,19 @@ class OraclePlanner:
             return Choice(None, self.name)
         best = max(candidates, key=lambda k: state.true_heights.get(k, 0.0))
         return Choice(by_truth[best], self.name)
+
+
+class ChosenObjectPlanner:
+    """The in-clutter grasp benchmark's: the percept over one given scene object
+    (simulator truth), or nothing when that object is not in view."""
+
+    name = "chosen"
+
+    def __init__(self, index: int):
+        self.index = index
+
+    def choose(self, state: PlanningState) -> Choice:
+        for k, percept in enumerate(state.percepts):
+            if percept.truth == self.index:
+                return Choice(k, self.name)
+        return Choice(None, self.name)

@@ -292,6 +292,16 @@ def grasp_section(r: ReportInputs) -> str:
                   f"from the test scenes, geometric planner, ground truth, physical executor): first pick held "
                   f"{_ci(alone, 'first_pick_success')} %, held within the robot's attempts {_ci(alone, 'held')} %.", "",
                   _table(["object", "poses", "picks", "first pick held", "held", "failed picks"], rows)]
+    crowd = g.get("clutter") or {}
+    if crowd.get("poses"):
+        rows = [[name, c["poses"], _ci(c, "first_pick_success"),
+                 ", ".join(f"{k} {v}" for k, v in c["failure_tally"].items() if v) or "–"]
+                for name, c in crowd["classes"].items()]
+        parts += ["", f"**Each free object picked once in its scene** (the in-clutter grasp benchmark: "
+                  f"{crowd['poses']} objects of the test scenes with nothing on them, from the scene's initial "
+                  f"state, ground truth, physical executor): held {_ci(crowd, 'first_pick_success')} %. An "
+                  f"object too little in view for a pick counts as not held.", "",
+                  _table(["object", "objects", "held", "failed picks"], rows)]
     classes = [[name, c["operations"], _ci(c, "success")] for name, c in g.get("per_class", {}).items()]
     if classes:
         parts += ["", "**Grasp success by the object under the mask**, in clutter (physical executor, every setting):",

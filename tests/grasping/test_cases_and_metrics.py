@@ -10,6 +10,7 @@ import pytest
 from pipeline.errors import ConfigError
 from pipeline.grasping.cases import (
     PredictionsError,
+    clutter_cases,
     isolated_cases,
     planning_cases,
     read_predictions,
@@ -19,9 +20,9 @@ from pipeline.grasping.intervals import bootstrap_mean, wilson
 from pipeline.grasping.metrics import (
     FAILURES,
     failure_kind,
-    isolated_figures,
     per_class,
     per_family,
+    pick_benchmark_figures,
     summarise,
     summarise_episodes,
 )
@@ -217,7 +218,34 @@ def test_isolated_cases_put_each_test_class_alone_at_its_floor_rest_poses():
     assert isolated_cases(SCENES, poses=2, seed=0) == cases and isolated_cases(SCENES, 0, 0) == []
 
 
-def test_isolated_figures_per_class_and_over_all():
+def test_clutter_cases_pick_each_free_object_of_the_test_scenes_once_in_its_scene():
+    cases = clutter_cases(SCENES, per_class=None, seed=0)
+    aimed = sorted((annotation["scene"], case.targets[0], case.object) for case, annotation in cases)
+    # scene_0001: the seat lies on the body, so the seat and the locknut are free; scene_0002:
+    # the seat is under the locknut too, so only the locknut is; the training scene is not used
+    assert aimed == [("scene_0001", "Locknut", 2), ("scene_0001", "Spring_Seat", 1), ("scene_0002", "Locknut", 2)]
+    for case, annotation in cases:
+        assert case.kind == "clutter" and case.budget == 1 and annotation in SCENES
+        assert annotation["objects"][case.object]["name"] == case.targets[0]
+    capped = clutter_cases(SCENES, per_class=1, seed=0)
+    assert sorted(c.targets[0] for c, _ in capped) == ["Locknut", "Spring_Seat"]
+    assert clutter_cases(SCENES, per_class=1, seed=0) == capped and clutter_cases(SCENES, 0, 0) == []
+
+
+def test_the_chosen_object_planner_takes_its_object_or_nothing():
+    import numpy as np
+
+    from pipeline.grasping.perception import Percept
+    from pipeline.grasping.planners import ChosenObjectPlanner, PlanningState
+
+    mask = np.zeros((4, 4), bool)
+    percepts = [Percept("Valve_Body", "Valve_Body", mask, 1.0, 0), Percept("Locknut", "Locknut", mask, 1.0, 2)]
+    state = PlanningState(None, percepts, "Locknut", np.zeros((4, 4)))
+    assert ChosenObjectPlanner(2).choose(state).index == 1
+    assert ChosenObjectPlanner(1).choose(state).index is None
+
+
+def test_pick_benchmark_figures_per_class_and_over_all():
     def alone(name, *ops, reached=None):
         return {"kind": "isolated", "targets": [name], "reached": [any(o["success"] for o in ops) if reached is None
                                                                     else reached], "operations": list(ops)}
@@ -225,12 +253,12 @@ def test_isolated_figures_per_class_and_over_all():
                      operation(True, True)),
                alone("Ball", reached=False),                   # never picked: too little of it in view
                alone("Body", operation(True, True))]
-    m = isolated_figures(records)
+    m = pick_benchmark_figures(records)
     assert (m["poses"], m["picks"], m["first_pick_success"], m["held"]) == (3, 3, round(1 / 3, 4), round(2 / 3, 4))
     ball = m["classes"]["Ball"]
     assert ball["first_pick_success"] == 0.0 and ball["held"] == 0.5 and ball["failure_tally"]["slipped"] == 1
     assert m["held_ci95"] == wilson(2, 3)
-    assert isolated_figures([])["first_pick_success"] is None
+    assert pick_benchmark_figures([])["first_pick_success"] is None
 
 
 def test_target_recall_is_found_over_visible_frames():

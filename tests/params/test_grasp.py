@@ -19,7 +19,7 @@ def test_the_choices_are_the_grasping_packages_own():
 
 
 @pytest.mark.parametrize("mutate, message", [
-    (lambda d: d["grasp"].update(control_hz=30), "grasp.control_hz: must divide sim_hz (200), got 30"),
+    (lambda d: d["grasp"].update(control_hz=30), "grasp.control_hz: must divide sim_hz (400), got 30"),
     (lambda d: d["grasp"].update(planners=["geometric", "mllm"]),
      "grasp.mllm.endpoint: must be set when planners lists mllm, got None"),
     (lambda d: d["grasp"].update(planners=["telepathy"]),

@@ -73,6 +73,10 @@ def write_reports(root: Path) -> Path:
                                        "grasp_success": 1.0, "target_success": 1.0} for k in ("single", "all")}},
                                "per_class": {"Valve_Body": {"operations": 2, "success": 0.5,
                                                             "success_ci95": [0.09, 0.91]}},
+                               "clutter": {"poses": 3, "picks": 2, "first_pick_success": 0.3333,
+                                           "first_pick_success_ci95": [0.06, 0.79], "classes": {"Beaker": {
+                                               "poses": 3, "picks": 2, "first_pick_success": 0.3333,
+                                               "failure_tally": {"missed": 1, "slipped": 0}}}},
                                "per_family": {"tilted": {"operations": 2, "success": 0.5, "success_ci95": [0.09, 0.91],
                                                          "retries": 1, "retry_success": 1.0,
                                                          "retry_success_ci95": [0.21, 1.0]}},
@@ -120,6 +124,7 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     assert "| oracle/ground_truth@teleport | all | 1 | 100.0 | – |" in text             # fields an old file lacks
     assert "| geometric/ground_truth | 2 | 1 | 1 | 0 | 0 | 0 | 0 |" in text              # the failure tally
     assert "| Valve_Body | 2 | 50.0 (9.0-91.0) |" in text
+    assert "held 33.3 (6.0-79.0) %" in text and "| Beaker | 3 | 33.3 | missed 1 |" in text   # in clutter
     assert "| tilted | 2 | 50.0 (9.0-91.0) | 1 | 100.0 (21.0-100.0) |" in text          # success by grasp family
     assert "| Steel_Ball | 2 | 3 | 50.0 | 100.0 | missed 1 |" in text                 # the isolated benchmark
     assert "held within the robot's attempts 100.0 (34.0-100.0) %" in text

@@ -1,0 +1,79 @@
+"""Benchmark: the grasp recipe's parts, one at a time, in the grasp loop.
+
+Runs the default profile's planning cases (every run of each, as the grasp stage does) with
+the geometric planner, ground-truth perception and the physical executor, once per variant
+of ``grasp`` params (``key=value`` over ``grasp.gripper`` or ``grasp``), and prints per
+variant the grasp operations, grasp success, target success and OPR with their 95 %
+intervals, the failure tally, operations and success per grasp family, and seconds.
+``default`` is params.yaml as it stands. Needs the scenes and evaluate outputs
+(``dvc repro evaluate scenes``).
+
+    .venv/bin/python benchmarks/grasp_ablation.py [--variants default sim_hz=100 sim_hz=200 tilt_deg=0 antipodal_deg=90]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from pipeline.grasping.cases import planning_cases, read_predictions, scenes_for_case  # noqa: E402
+from pipeline.grasping.grasp_flow import _runner, reset_worker  # noqa: E402
+from pipeline.grasping.metrics import per_family, summarise_episodes  # noqa: E402
+from pipeline.grasping.planners import GeometricPlanner  # noqa: E402
+from pipeline.params import load_params  # noqa: E402
+from pipeline.params.grasp import GraspParams  # noqa: E402
+from pipeline.vision.catalogue import read_catalogue  # noqa: E402
+
+
+def variant(grasp: GraspParams, spec: str) -> GraspParams:
+    """``grasp`` with one ``key=value`` changed (a gripper key, else a grasp key)."""
+    if spec == "default":
+        return grasp
+    key, _, text = spec.partition("=")
+    value = yaml.safe_load(text)
+    if key in GraspParams.model_fields["gripper"].annotation.model_fields:
+        return grasp.model_copy(update={"gripper": grasp.gripper.model_copy(update={key: value})})
+    if key not in GraspParams.model_fields:
+        raise SystemExit(f"error: {key}: not a grasp or grasp.gripper key")
+    return grasp.model_copy(update={key: value})
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--variants", nargs="+", default=["default", "sim_hz=100", "sim_hz=200", "tilt_deg=0",
+                                                                 "antipodal_deg=90"])
+    args = parser.parse_args()
+    params = load_params()
+    paths = params.paths
+    annotations = [json.loads(p.read_text()) for p in sorted((Path(paths.scenes) / "annotations").glob("*.json"))]
+    cases = planning_cases(read_predictions(paths.prediction_file("test")), annotations, params.grasp.cases,
+                           params.seed)
+    classes = read_catalogue(paths.objects)
+    for spec in args.variants:
+        grasp = variant(params.grasp, spec)
+        reset_worker()
+        runner = _runner(classes, paths.objects, params.scenes, grasp, None)
+        planner = GeometricPlanner(grasp.occlusion)
+        start = time.perf_counter()
+        records = [runner.run(case, scene, planner, "ground_truth").record() for case in cases
+                   for scene in scenes_for_case(case, annotations, grasp.cases, params.seed)]
+        m = summarise_episodes(records, grasp.max_grasps_per_target)
+        print(json.dumps({"variant": spec, "episodes": m["episodes"], "grasp_operations": m["grasp_operations"],
+                          **{k: [m[k], m[f"{k}_ci95"]] for k in ("grasp_success", "target_success", "opr")},
+                          "failure_tally": m["failure_tally"],
+                          "per_family": {f: [v["operations"], v["success"]] for f, v in per_family(records).items()},
+                          "seconds": round(time.perf_counter() - start, 1)}),
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
