@@ -26,6 +26,7 @@ import torch
 from pipeline.grasping.cases import PlanningCase
 from pipeline.grasping.execution import Executor
 from pipeline.grasping.grasp_pose import GraspPose, by_family, grasp_candidates, shortlist
+from pipeline.grasping.metrics import DROPPED
 from pipeline.grasping.occlusion import blockers, optimal_next
 from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts, target_seen
 from pipeline.grasping.planners import Planner, PlanningState
@@ -80,6 +81,7 @@ class Operation:
     target_visible: bool | None = None  # a copy of the target showed in the frame (simulator's segmentation)
     target_found: bool | None = None    # a percept of the target's class lay over a visible copy
     family: str | None = None           # the grasp family executed (grasp_pose.FAMILIES; None: no grasp ran)
+    contacts: int | None = None         # scene points the executed grasp's open gripper touched (0: collision-free)
 
     def record(self) -> dict:
         return dict(self.__dict__)
@@ -262,15 +264,19 @@ class EpisodeRunner:
         grasp, operation.reason = self._grasp(points, observation, percept, operation.attempt)
         if grasp is None:
             return
-        operation.family = grasp.family
+        operation.family, operation.contacts = grasp.family, grasp.contacts
         outcome = self.executor.pick(grasp, truth)
         operation.steps, operation.reason = outcome.steps, outcome.reason
         operation.held_at_close = outcome.held_at_close
-        if outcome.lifted is not None:
-            operation.lifted = self.base.names[outcome.lifted]
-            operation.success = outcome.lifted == truth
-            self._settle(0.3)
-            self.base.park(outcome.lifted)
+        if outcome.lifted is None:
+            return
+        self._settle(0.3)
+        if not outcome.carried and self.base.inside_tray(outcome.lifted):
+            operation.reason = DROPPED          # it fell back into the tray on the way out
+            return
+        operation.lifted = self.base.names[outcome.lifted]
+        operation.success = outcome.lifted == truth
+        self.base.park(outcome.lifted)
 
     def _teleport(self, operation: Operation, truth: int | None, relation: set[tuple[int, int]]) -> None:
         """The perfect grasp: the chosen object leaves the tray at once, the rest settles. A

@@ -2,8 +2,9 @@
 planning solver (``mani_skill.examples.motionplanning``), in ``pd_joint_pos`` control.
 
 One pick = pre-grasp back along the approach (straight down or tilted), a straight move in
-to the grasp, an IK correction of the last millimetres, close, a straight lift, a move to the place pose outside the
-tray, open. Every move is a screw motion where one exists (straight, deterministic) and
+to the grasp, an IK correction of the last millimetres, close, a straight lift (checked: an
+object held above the walls), a move to the place pose outside the tray (checked: still
+held), open. Every move is a screw motion where one exists (straight, deterministic) and
 RRT-Connect otherwise. The tray is in mplib's collision world as boxes; the grasp pose
 itself was collision-checked against the scene cloud (``grasp_pose``).
 """
@@ -33,12 +34,15 @@ class PickOutcome:
     """What one pick did: ``lifted`` the object index of the scene object held above the
     tray after the lift (or None), ``reason`` why not when None, ``steps`` control steps,
     ``held_at_close`` whether the fingers held the chosen object once closed, before the
-    lift (None when the pick stopped before closing or no object was chosen)."""
+    lift (None when the pick stopped before closing or no object was chosen), ``carried``
+    whether the lifted one was still held at the place pose, before the release (None when
+    nothing was lifted)."""
 
     lifted: int | None
     reason: str
     steps: int
     held_at_close: bool | None = None
+    carried: bool | None = None     # the lifted object was still in the fingers at the place pose
 
 
 class Executor:
@@ -167,6 +171,7 @@ class Executor:
         if lifted is None:
             self.release()
         self.go_to_place()
+        carried = None if lifted is None else bool(self.base.agent.is_grasping(self.base.objects[lifted])[0])
         self.release()
         return PickOutcome(lifted, "" if lifted is not None else "nothing held after the lift",
-                           self._steps() - start, held_at_close)
+                           self._steps() - start, held_at_close, carried)

@@ -36,6 +36,7 @@ from pipeline.params.grasp import setting_name
 FAILURES = ("missed", "slipped", "blocked", "unreachable", "wrong object")
 UNREACHABLE = ("no reachable grasp", "no path to the pre-grasp", "no path down to the grasp")
 BLOCKED = ("no collision-free grasp", "pinned under another object")
+DROPPED = "dropped on the way to the place pose"   # the episode's reason for a lifted object that fell back
 
 
 def _rate(numerator: int, denominator: int) -> float | None:
@@ -49,7 +50,8 @@ def failure_kind(operation: dict) -> str:
       (the perfect executor) something lies on the object;
     - ``unreachable``: no arm pose or path reaches a grasp;
     - ``wrong object``: another object came up than the one under the mask;
-    - ``slipped``: the fingers held the object once closed, and it was gone after the lift;
+    - ``slipped``: the fingers held the object once closed, and it was gone after the lift,
+      or it fell back into the tray on the way to the place pose;
     - ``missed``: the fingers closed on nothing of it, or the mask lay over no object.
     """
     if operation["success"]:
@@ -61,7 +63,7 @@ def failure_kind(operation: dict) -> str:
         return "unreachable"
     if operation["lifted"] is not None:
         return "wrong object"
-    if operation.get("held_at_close"):
+    if operation.get("held_at_close") or reason == DROPPED:
         return "slipped"
     return "missed"
 
@@ -145,8 +147,10 @@ def per_class(records: list[dict]) -> dict:
 def per_family(records: list[dict]) -> dict:
     """Grasp success per grasp family executed (:data:`pipeline.grasping.grasp_pose.FAMILIES`)
     under the physical executor, every setting together, on first picks at a spot and on
-    retries apart (``{family: {"operations", "success", "success_ci95", "retries",
-    "retry_success", "retry_success_ci95"}}``); operations that ran no grasp are left out."""
+    retries apart, and grasps whose open gripper touched scene points (``contacts`` > 0,
+    pushing neighbours aside) apart (``{family: {"operations", "success", "success_ci95",
+    "retries", "retry_success", "retry_success_ci95", "touching", "touching_success",
+    "touching_success_ci95"}}``); operations that ran no grasp are left out."""
     ops: dict[str, list[dict]] = {}
     for r in records:
         if r.get("executor", "physical") == "physical":
@@ -156,9 +160,11 @@ def per_family(records: list[dict]) -> dict:
     out = {}
     for family, group in sorted(ops.items()):
         retries = [o for o in group if o.get("attempt", 0) > 0]
-        figures = {"operations": len(group), "retries": len(retries)}
+        touching = [o for o in group if o.get("contacts")]
+        figures = {"operations": len(group), "retries": len(retries), "touching": len(touching)}
         _with_rate(figures, "success", sum(o["success"] for o in group), len(group))
         _with_rate(figures, "retry_success", sum(o["success"] for o in retries), len(retries))
+        _with_rate(figures, "touching_success", sum(o["success"] for o in touching), len(touching))
         out[family] = figures
     return out
 

@@ -307,12 +307,13 @@ def grasp_section(r: ReportInputs) -> str:
         parts += ["", "**Grasp success by the object under the mask**, in clutter (physical executor, every setting):",
                   "",
                   _table(["object", "operations", "grasp success"], classes)]
-    families = [[name, c["operations"], _ci(c, "success"), c["retries"], _ci(c, "retry_success")]
-                for name, c in g.get("per_family", {}).items()]
+    families = [[name, c["operations"], _ci(c, "success"), c["retries"], _ci(c, "retry_success"),
+                 c.get("touching", "–"), _ci(c, "touching_success")] for name, c in g.get("per_family", {}).items()]
     if families:
         parts += ["", "**Grasp success by grasp family**, in clutter (physical executor, every setting; a retry at "
                   "the same spot moves to another family):", "",
-                  _table(["family", "operations", "grasp success", "retries", "retry success"], families)]
+                  _table(["family", "operations", "grasp success", "retries", "retry success",
+                          "touching neighbours", "their success"], families)]
     if r.images.get("strips"):
         strip = r.images["strips"][0]
         parts += ["", f"**An episode** (`{strip.stem}`)", "", _image(strip, r.reports, "episode frame strip")]

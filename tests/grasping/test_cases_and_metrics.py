@@ -18,6 +18,7 @@ from pipeline.grasping.cases import (
 )
 from pipeline.grasping.intervals import bootstrap_mean, wilson
 from pipeline.grasping.metrics import (
+    DROPPED,
     FAILURES,
     failure_kind,
     per_class,
@@ -137,6 +138,7 @@ def test_every_failure_is_tallied_once_by_what_went_wrong():
     assert failure_kind(operation(True, True)) == ""
     assert failure_kind(operation(False, False, reason="pinned under another object")) == "blocked"
     assert failure_kind({**operation(False, False, reason="nothing under the mask"), "truth": None}) == "missed"
+    assert failure_kind(operation(False, False, reason=DROPPED)) == "slipped"     # fell back on the way out
     m = summarise_episodes([{"kind": "single", "reached": [False], "steps": [5], "optimal_steps": [1],
                              "operations": list(cases.values())}], budget=8)
     assert m["failure_tally"] == dict.fromkeys(FAILURES, 1)
@@ -153,18 +155,20 @@ def test_teleport_settings_are_named_apart_and_per_class_is_physical_only():
 
 
 def test_per_family_counts_physical_grasps_that_ran_and_their_retries_apart():
-    def op(family, attempt, success):
-        return {**operation(True, success), "family": family, "attempt": attempt}
+    def op(family, attempt, success, contacts=0):
+        return {**operation(True, success), "family": family, "attempt": attempt, "contacts": contacts}
 
     physical = {"planner": "geometric", "perception": "ground_truth", "kind": "single", "reached": [True],
                 "steps": [4], "optimal_steps": [1],
-                "operations": [op("top", 0, False), op("tilted", 1, True), op("top", 0, True), op(None, 0, False)]}
+                "operations": [op("top", 0, False, 12), op("tilted", 1, True), op("top", 0, True), op(None, 0, False)]}
     teleport = {**physical, "executor": "teleport", "operations": [op("top", 0, True)]}
     figures = per_family([physical, teleport])
     assert set(figures) == {"top", "tilted"}
     assert figures["top"]["operations"] == 2 and figures["top"]["success"] == 0.5 and figures["top"]["retries"] == 0
     assert figures["top"]["retry_success"] is None
     assert figures["tilted"]["retries"] == 1 and figures["tilted"]["retry_success"] == 1.0
+    assert figures["top"]["touching"] == 1 and figures["top"]["touching_success"] == 0.0
+    assert figures["tilted"]["touching"] == 0 and figures["tilted"]["touching_success"] is None
 
 
 def test_intervals():

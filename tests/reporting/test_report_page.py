@@ -79,7 +79,8 @@ def write_reports(root: Path) -> Path:
                                                "failure_tally": {"missed": 1, "slipped": 0}}}},
                                "per_family": {"tilted": {"operations": 2, "success": 0.5, "success_ci95": [0.09, 0.91],
                                                          "retries": 1, "retry_success": 1.0,
-                                                         "retry_success_ci95": [0.21, 1.0]}},
+                                                         "retry_success_ci95": [0.21, 1.0], "touching": 1,
+                                                         "touching_success": 0.0}},
                                "isolated": {"poses": 2, "picks": 3, "first_pick_success": 0.5, "held": 1.0,
                                             "held_ci95": [0.34, 1.0], "classes": {"Steel_Ball": {
                                                 "poses": 2, "picks": 3, "first_pick_success": 0.5, "held": 1.0,
@@ -125,7 +126,7 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     assert "| geometric/ground_truth | 2 | 1 | 1 | 0 | 0 | 0 | 0 |" in text              # the failure tally
     assert "| Valve_Body | 2 | 50.0 (9.0-91.0) |" in text
     assert "held 33.3 (6.0-79.0) %" in text and "| Beaker | 3 | 33.3 | missed 1 |" in text   # in clutter
-    assert "| tilted | 2 | 50.0 (9.0-91.0) | 1 | 100.0 (21.0-100.0) |" in text          # success by grasp family
+    assert "| tilted | 2 | 50.0 (9.0-91.0) | 1 | 100.0 (21.0-100.0) | 1 | 0.0 |" in text   # success by family
     assert "| Steel_Ball | 2 | 3 | 50.0 | 100.0 | missed 1 |" in text                 # the isolated benchmark
     assert "held within the robot's attempts 100.0 (34.0-100.0) %" in text
     assert "| test | 0.1 | 0.05 | 0.1 | 0.04 | 0.02 | 2 |" in text                 # the small-part figure
