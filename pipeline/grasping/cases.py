@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import zlib
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -129,6 +130,28 @@ def scenes_for_case(case: PlanningCase, scenes: list[dict], params: CasesParams,
     return [ranked[r % len(ranked)] for r in range(params.runs)]
 
 
+def _test_objects(scenes: list[dict], left_out: Callable[[dict], set[int]]) -> dict[str, list[tuple[dict, dict]]]:
+    """Per class, the ``(scene, object)`` pairs of the test-split scenes (in scene order)
+    whose object settled in the tray and is not in ``left_out(scene)``."""
+    found: dict[str, list[tuple[dict, dict]]] = {}
+    for scene in sorted((s for s in scenes if s["split"] == "test"), key=lambda s: s["scene"]):
+        skip = left_out(scene)
+        for o in scene["objects"]:
+            if o["pose"] is not None and o["object"] not in skip:
+                found.setdefault(o["name"], []).append((scene, o))
+    return found
+
+
+def _drawn(found: dict[str, list[tuple[dict, dict]]], limit: int | None, seed: int,
+           salt: str) -> Iterator[tuple[str, int, dict, dict]]:
+    """``(class, k, scene, object)``: up to ``limit`` pairs of each class (None: all) in an
+    order seeded by ``seed``, the class and ``salt``."""
+    for name, pairs in sorted(found.items()):
+        order = np.random.default_rng([seed, zlib.crc32(f"{salt}{name}".encode())]).permutation(len(pairs))
+        for k, i in enumerate(order if limit is None else order[:limit]):
+            yield (name, k, *pairs[i])
+
+
 def isolated_cases(scenes: list[dict], poses: int, seed: int) -> list[tuple[PlanningCase, dict]]:
     """The isolated-grasp benchmark: every class of the test-split scenes alone in the tray,
     in up to ``poses`` of its settled poses there (objects that lie on nothing but the
@@ -138,21 +161,12 @@ def isolated_cases(scenes: list[dict], poses: int, seed: int) -> list[tuple[Plan
     ``isolated`` and a one-object scene annotation (the scenes stage's format, ``on`` empty).
     A class with no such pose in the test scenes has no case.
     """
-    resting: dict[str, list[tuple[dict, dict]]] = {}
-    for scene in sorted((s for s in scenes if s["split"] == "test"), key=lambda s: s["scene"]):
-        lying_on = {i for i, _ in scene["on"]}
-        for o in scene["objects"]:
-            if o["pose"] is not None and o["object"] not in lying_on:
-                resting.setdefault(o["name"], []).append((scene, o))
+    resting = _test_objects(scenes, lambda scene: {i for i, _ in scene["on"]})
     out = []
-    for name, found in sorted(resting.items()):
-        order = np.random.default_rng([seed, zlib.crc32(name.encode())]).permutation(len(found))
-        for k, i in enumerate(order[:poses]):
-            scene, o = found[i]
-            annotation = {"scene": f"{scene['scene']}_{name}_alone_{k}", "family": scene["family"], "split": "test",
-                          "seed": scene["seed"], "objects": [{**o, "object": 0}], "on": []}
-            out.append((PlanningCase(f"isolated_{name}_{k}", "isolated", "", scene["family"], (name,), name),
-                        annotation))
+    for name, k, scene, o in _drawn(resting, poses, seed, ""):
+        annotation = {"scene": f"{scene['scene']}_{name}_alone_{k}", "family": scene["family"], "split": "test",
+                      "seed": scene["seed"], "objects": [{**o, "object": 0}], "on": []}
+        out.append((PlanningCase(f"isolated_{name}_{k}", "isolated", "", scene["family"], (name,), name), annotation))
     return out
 
 
@@ -165,17 +179,6 @@ def clutter_cases(scenes: list[dict], per_class: int | None, seed: int) -> list[
     ``clutter`` aimed at the scene object ``object`` with a budget of one pick, and the
     scene's own annotation.
     """
-    found: dict[str, list[tuple[dict, dict]]] = {}
-    for scene in sorted((s for s in scenes if s["split"] == "test"), key=lambda s: s["scene"]):
-        under = {j for _, j in scene["on"]}
-        for o in scene["objects"]:
-            if o["pose"] is not None and o["object"] not in under:
-                found.setdefault(o["name"], []).append((scene, o))
-    out = []
-    for name, picks in sorted(found.items()):
-        order = np.random.default_rng([seed, zlib.crc32(f"clutter {name}".encode())]).permutation(len(picks))
-        for k, i in enumerate(order if per_class is None else order[:per_class]):
-            scene, o = picks[i]
-            out.append((PlanningCase(f"clutter_{name}_{k}", "clutter", "", scene["family"], (name,), name,
-                                     object=o["object"], budget=1), scene))
-    return out
+    free = _test_objects(scenes, lambda scene: {j for _, j in scene["on"]})
+    return [(PlanningCase(f"clutter_{name}_{k}", "clutter", "", scene["family"], (name,), name, object=o["object"],
+                          budget=1), scene) for name, k, scene, o in _drawn(free, per_class, seed, "clutter ")]
