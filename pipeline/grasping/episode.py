@@ -34,7 +34,7 @@ from pipeline.grasping.task import CAMERA
 from pipeline.params.grasp import GraspParams
 
 MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is about 95 pixels)
-REACH_CHECKS = 3        # best grasp candidates of each family tested for a collision-free arm pose
+REACH_CHECKS = 6        # best grasp candidates of each family tested for a collision-free arm pose
 FLOOR_POINT_M = 0.001   # scene points lower than this are the tray floor
 SAME_SPOT_M = 0.015     # a mask centred this close to a failed pick is taken for the same object
 TELEPORT_SETTLE_S = 1.0  # simulated after a teleported removal, before the next picture (a pick's lift, move
