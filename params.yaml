@@ -341,9 +341,9 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
                              # collision-free candidates always rank first
     angles: 16               # closing directions tried
     offsets: 5               # grasp centres along the object's long axis
-    antipodal_deg: 30        # both contacts' outline normals within this of the closing line: a friction cone
-                             # well inside PhysX's (pads 2.0 and parts 0.8 average to 1.4, 54 deg), for the
-                             # outline's noise
+    antipodal_deg: 60        # both contacts' outline normals within this of the closing line: about PhysX's
+                             # friction cone (pads 2.0 and parts 0.8 average to 1.4, 54 deg); 30 and 45 held
+                             # fewer picks in benchmarks/grasp_ablation.py (docs/grasping.md)
     tilt_deg: 20             # the tilted family leans the approach this far off vertical, to either side (0: off)
   occlusion:                 # the geometric planner's "lies on" estimate from masks and depth
     border_px: 3
