@@ -135,13 +135,23 @@ def contact_normal(points_xy: np.ndarray, contact: np.ndarray) -> np.ndarray | N
     return outward / length if length > 1e-5 else None
 
 
+def footprint(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ``FOOTPRINT_CELL_M`` cells of the floor plane that ``points`` (N, 3) fall in, as
+    cell coordinates (K, 2; m, sorted), and each cell's highest point (K,): the footprint
+    above a height is the cells whose highest point reaches it."""
+    cells, inverse = np.unique(np.round(points[:, :2] / FOOTPRINT_CELL_M), axis=0, return_inverse=True)
+    top = np.full(len(cells), -np.inf)
+    np.maximum.at(top, inverse.ravel(), points[:, 2])
+    return cells * FOOTPRINT_CELL_M, top
+
+
 def antipodal_angle(points_xy: np.ndarray, centre_xy: np.ndarray, closing_xy: np.ndarray, low: float,
                     high: float, across_half_width: float) -> float | None:
     """The larger angle (rad) between the closing line and the outline's normals at the two
-    contacts of a grasp closing along ``closing_xy`` (2,) on ``points_xy`` (N, 2), whose
-    span along it runs from ``low`` to ``high`` (m from ``centre_xy``) inside the fingers'
-    strip; None when a normal cannot be told."""
-    points_xy = np.unique(np.round(points_xy / FOOTPRINT_CELL_M), axis=0) * FOOTPRINT_CELL_M
+    contacts of a grasp closing along ``closing_xy`` (2,) on the footprint cells
+    ``points_xy`` (N, 2; :func:`footprint`), whose span along it runs from ``low`` to
+    ``high`` (m from ``centre_xy``) inside the fingers' strip; None when a normal cannot be
+    told."""
     rel = points_xy - centre_xy
     along = rel @ closing_xy
     across = rel @ np.array([-closing_xy[1], closing_xy[0]])
@@ -194,6 +204,7 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
     # a tilted finger's lower corner dips by this much below its tip's middle
     dip = half_width * np.sin(np.radians(params.tilt_deg))
     cone = np.radians(params.antipodal_deg)
+    cells, cell_top = footprint(points)               # once: every grip's footprint is a subset
     offsets = np.linspace(-length / 4, length / 4, params.offsets) if params.offsets > 1 else np.zeros(1)
     found: list[GraspPose] = []
     depths = sorted(params.finger_depth_mm, reverse=True)
@@ -221,7 +232,8 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
                 width = high - low
                 if width > params.max_width_mm * MM:
                     continue
-                angle = antipodal_angle(xy[grip], centre_xy, closing[:2], low, high, half_width)
+                angle = antipodal_angle(cells[cell_top >= z_tip - 1e-3], centre_xy, closing[:2], low, high,
+                                        half_width)
                 if angle is None or angle > cone:
                     continue
                 middle = centre_xy + (low + high) / 2 * closing[:2]

@@ -10,6 +10,7 @@ from pipeline.grasping.grasp_pose import (
     antipodal_angle,
     by_family,
     finger_opening,
+    footprint,
     grasp_candidates,
     gripper_collisions,
     plan_grasp,
@@ -119,13 +120,13 @@ def _tips_mm(grasps) -> set[float]:
 def test_antipodal_candidates_on_a_box_close_square_to_its_faces_and_not_on_a_wedges_slopes():
     box = box_points((0.0, 0.0), (40, 24, 20))
     for closing in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
-        angle = antipodal_angle(box[:, :2], np.zeros(2), closing, *_span(box[:, :2], closing), 0.011)
+        angle = antipodal_angle(footprint(box)[0], np.zeros(2), closing, *_span(box[:, :2], closing), 0.011)
         assert angle is not None and np.degrees(angle) < 5
     # a wedge 40 mm wide, 16 deep: its slopes face 51 deg off a closing line along x
     step = 0.5 * MM
     wedge = np.array([(x, y, 0.010) for x in np.arange(-0.02, 0.02, step) for y in np.arange(-0.008, 0.008, step)
                       if y <= 0.008 - 0.8 * abs(x)])
-    along_x = antipodal_angle(wedge[:, :2], np.zeros(2), np.array([1.0, 0.0]),
+    along_x = antipodal_angle(footprint(wedge)[0], np.zeros(2), np.array([1.0, 0.0]),
                               *_span(wedge[:, :2], np.array([1.0, 0.0]), 0.003), 0.003)
     assert along_x is not None and np.degrees(along_x) > 40
     # thin fingers meet the slopes (wide pads would close on the base corners, which holds)
@@ -149,7 +150,7 @@ def test_antipodal_candidates_on_a_cylinder_close_through_its_axis_from_any_side
     # a closing line 9 mm off the axis meets the round side at about 48 degrees: rejected
     closing = np.array([1.0, 0.0])
     off = np.array([0.0, 0.009])
-    angle = antipodal_angle(cylinder[:, :2], off, closing, *_span(cylinder[:, :2] - off, closing, 0.002), 0.002)
+    angle = antipodal_angle(footprint(cylinder)[0], off, closing, *_span(cylinder[:, :2] - off, closing, 0.002), 0.002)
     assert angle is not None and np.degrees(angle) > 30
 
 
