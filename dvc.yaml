@@ -834,10 +834,14 @@ stages:
       - pipeline/progress.py
       - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
+      - pipeline/vision/classifier.py
+      - pipeline/vision/crops.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_base.py
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
+      - pipeline/vision/labels.py
+      - pipeline/vision/mask_scoring.py
       - pipeline/vision/offline.py
       - ${paths.objects}
       - ${paths.scenes}
@@ -882,9 +886,12 @@ stages:
       - pipeline/progress.py
       - pipeline/vision/__init__.py
       - pipeline/vision/catalogue.py
+      - pipeline/vision/classifier.py
+      - pipeline/vision/crops.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_base.py
       - pipeline/vision/enhance.py
+      - pipeline/vision/labels.py
       - pipeline/vision/offline.py
       - pipeline/vision/primitives.py
       - pipeline/vision/shapes.py

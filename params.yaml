@@ -257,6 +257,8 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
   enhanced_examples: 3       # vision-enhanced example images written to reports/scenes/
 
 detector:                    # stage detector: ultralytics YOLO11 segmentation, fully offline
+  design: two_stage          # one_stage: YOLO names its masks | two_stage: class-agnostic YOLO masks, each named by
+                             # a part classifier from its native-resolution RGB-D crop (benchmarks/detector_ablation.py)
   model: yolo11n-seg.yaml    # architecture yaml shipped with ultralytics (trained from scratch)
   weights: null              # or a local .pt to fine-tune from (never downloaded)
   epochs: 10                 # 224 images at 320: ~61 s an epoch with 2 torch threads (1 thread, what ultralytics'
@@ -287,6 +289,12 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
   base:                      # init base only
     path: models/base/detector   # `assemmate promote detector`: a models/detector copy, tracked by `dvc add`
     md5: null                # its md5, printed by promote: another detector there is refused, a new one reruns
+  classifier:                # two_stage: the part classifier (pipeline/vision/classifier.py)
+    crop_px: 48              # a crop (the mask's box x 1.25 + 6 px, at native resolution) is resampled to this
+    width: 16                # channels of the first of four conv blocks (then 2x, 4x, 4x)
+    epochs: 12
+    batch: 64
+    lr: 0.003                # peak of the one-cycle schedule (AdamW)
 
 grasp:                       # stage grasp: QA answers -> grasp plans run by a Panda in ManiSkill
   robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with

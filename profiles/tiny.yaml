@@ -48,6 +48,10 @@ detector.epochs: 1
 detector.imgsz: 64
 detector.batch: 4
 detector.workers: 0
+detector.classifier.crop_px: 16
+detector.classifier.width: 4
+detector.classifier.epochs: 1
+detector.classifier.batch: 4
 # one single- and one multi-hop case, one run each; the tiny QA model rarely names an object
 # of the one test scene, so the reference answers drive the robot
 grasp.cases.single: 1

@@ -92,7 +92,8 @@ def detector_percepts(observation: Observation, detector, conf: float, min_pixel
     ``target`` class, its most confident mask down to ``target_conf`` is kept too, and
     replaces the kept masks it mostly covers (the same object, taken for another class)."""
     floor = conf if target is None or target_conf is None else min(conf, target_conf)
-    detections = sorted(detector.detect(observation.rgb[..., ::-1].copy(), conf=floor), key=lambda d: -d.confidence)
+    detections = sorted(detector.detect(observation.rgb[..., ::-1].copy(), conf=floor,
+                                        depth_mm=observation.depth_m * 1000.0), key=lambda d: -d.confidence)
     kept = []
     for d in detections:
         area = int(d.mask.sum())

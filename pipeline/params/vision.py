@@ -12,6 +12,7 @@ from pipeline.params.base import INITS, Device, FieldError, Md5, Section, low_hi
 from pipeline.params.paths import RepoPath
 
 OPTIMIZERS = ("SGD", "AdamW", "Adam", "auto")   # ultralytics' optimizer names
+DESIGNS = ("one_stage", "two_stage")           # pipeline.vision.detector.Detector
 
 
 class CameraParams(Section):
@@ -89,7 +90,20 @@ class AugmentParams(Section):
     translate: Annotated[float, Field(ge=0, le=0.5)]    # shift, a share of the image
 
 
+class ClassifierParams(Section):
+    """The two-stage design's part classifier (:mod:`pipeline.vision.classifier`), trained on
+    native-resolution RGB-D crops of the scenes' labelled objects."""
+
+    crop_px: Annotated[int, Field(ge=16, multiple_of=16)]   # a crop is resampled to crop_px x crop_px
+    width: Annotated[int, Field(ge=4)]                       # channels of the first conv block (then 2x, 4x, 4x)
+    epochs: Annotated[int, Field(ge=1)]
+    batch: Annotated[int, Field(ge=1)]
+    lr: Annotated[float, Field(gt=0)]                        # peak of the one-cycle schedule (AdamW)
+
+
 class DetectorParams(Section):
+    design: Literal[DESIGNS]           # one_stage: YOLO names the masks | two_stage: class-agnostic YOLO masks,
+                                       # named by the part classifier
     model: Annotated[str, rule(lambda v: v.endswith(".yaml"), "an ultralytics model yaml (yolo11n-seg.yaml)")]
     weights: str | None                # a local .pt to fine-tune from (never downloaded); null: from scratch
     epochs: Annotated[int, Field(ge=1)]
@@ -108,12 +122,16 @@ class DetectorParams(Section):
     device: Device
     init: Literal[INITS]               # scratch: from the yaml (or weights) | base: from the promoted detector
     base: DetectorBaseParams
+    classifier: ClassifierParams       # two_stage only
 
     @model_validator(mode="after")
     def _one_start(self) -> DetectorParams:
         if self.init == "base" and self.base.md5 is None:
             raise FieldError("base.md5", "must name the promoted detector with init base (`assemmate promote "
                                          "detector` prints it), got null")
+        if self.init == "base" and self.design == "two_stage":
+            raise FieldError("init", "base carries a one-stage detector's classes over by name; the two-stage design "
+                                     "trains from scratch (init scratch) or set design one_stage")
         if self.init == "base" and self.weights is not None:
             raise FieldError("weights", f"must be null with init base (one starting point), got {self.weights!r}")
         return self

@@ -209,31 +209,37 @@ def comparison_section(r: ReportInputs) -> str:
 
 def vision_section(r: ReportInputs) -> str:
     scenes, det = r.files["scenes"], r.files["detector"]
-    splits = [[name, s.get("box_map50"), s.get("box_map50_95"), s.get("mask_map50"), s.get("mask_map50_95"),
-               s.get("small_mask_map50"), s.get("classes_scored")] for name, s in det.get("splits", {}).items()]
+    two_stage = det.get("design") == "two_stage"
+    splits = [[name, s.get("mask_map50"), s.get("mask_map50_95"), s.get("small_mask_map50"), s.get("classes_scored"),
+               s.get("yolo", {}).get("box_map50"), s.get("yolo", {}).get("mask_map50"),
+               s.get("classifier_accuracy", "–")] for name, s in det.get("splits", {}).items()]
+    design = ("two-stage: class-agnostic YOLO11-seg masks, each named by the part classifier from its "
+              "native-resolution RGB-D crop" if two_stage else "one-stage: YOLO11-seg names its masks")
     parts = ["## Scenes and detector",
              f"{scenes.get('scenes')} SAPIEN scenes, {scenes.get('images')} images "
              f"({', '.join(f'{k} {v}' for k, v in scenes.get('images_by_split', {}).items())}), "
              f"{scenes.get('labelled_objects')} labelled objects; "
              f"{scenes.get('images_per_second')} images a second on {scenes.get('workers_seen')} workers.",
              "",
-             f"YOLO11 segmentation (`{det['model']}`, {det['epochs']} epochs at {det['imgsz']} px on {det['device']}, "
-             f"{_duration(det['train_seconds'])} of training); scored split: {det['scored_split']}. Small parts: "
-             f"shorter than {det.get('small_part_mm', '–')} mm.",
-             "", _table(["split", "box mAP50", "box mAP50-95", "mask mAP50", "mask mAP50-95", "small-part mask mAP50",
-                         "classes"], splits)]
+             f"Detector {design} (`{det['model']}`, {det['epochs']} epochs at {det['imgsz']} px on {det['device']}, "
+             f"{_duration(det['train_seconds'])} of YOLO training); scored split: {det['scored_split']}, masks "
+             f"at the camera's resolution. Small parts: shorter than {det.get('small_part_mm', '–')} mm. "
+             f"The YOLO columns are ultralytics' own val of the network at its input size"
+             f"{' (one class: any object)' if two_stage else ''}.",
+             "", _table(["split", "mask mAP50", "mask mAP50-95", "small-part mask mAP50", "classes", "YOLO box mAP50",
+                         "YOLO mask mAP50", "classifier accuracy (true masks)"], splits)]
     scored = det.get("splits", {}).get(det["scored_split"], {})
     small = set(scored.get("small_classes", []))
-    classes = [[name, "yes" if name in small else "", c["box_map50"], c["mask_map50"], c["mask_map50_95"]]
+    classes = [[name, "yes" if name in small else "", c.get("instances", "–"), c["mask_map50"], c["mask_map50_95"]]
                for name, c in sorted(scored.get("per_class", {}).items(), key=lambda kv: -kv[1]["mask_map50"])]
     if classes:
         parts += ["", f"**Per class** ({det['scored_split']} split, best first):", "",
-                  _table(["class", "small", "box mAP50", "mask mAP50", "mask mAP50-95"], classes)]
+                  _table(["class", "small", "instances", "mask mAP50", "mask mAP50-95"], classes)]
     imgs = r.images
     for key, alt in (("enhanced", "an enhanced scene image"), ("scene", "a rendered scene (colours: instances)"),
                      ("detected", "detections on a held-out image"),
                      ("confusion", "the confusion matrix on the scored split (normalised by true class)"),
-                     ("predicted", "predicted masks on a batch of the scored split")):
+                     ("predicted", "the YOLO network's masks on a batch of the scored split")):
         if imgs.get(key):
             parts += ["", f"**{alt[0].upper() + alt[1:]}**", "", _image(imgs[key][0], r.reports, alt)]
     return "\n".join(parts)

@@ -36,7 +36,8 @@ class DetectorError(AssemMateError):
     """A missing or malformed trained detector, or a dataset it cannot use."""
 
 
-def _names(data_yaml: Path) -> dict[int, str]:
+def dataset_names(data_yaml: Path) -> dict[int, str]:
+    """The class names of a YOLO dataset's data.yaml, by id."""
     import yaml
 
     return {int(k): str(v) for k, v in yaml.safe_load(data_yaml.read_text())["names"].items()}
@@ -110,8 +111,10 @@ def keep_torch_threads(model: Any) -> None:
 
 
 def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: Path,
-                   log: Callable[[str], None] = lambda s: None) -> dict:
-    """Train in ``run_dir`` (replaced); returns ``{"seconds", "epochs", "best", "init"}`` where
+                   log: Callable[[str], None] = lambda s: None, class_agnostic: bool = False) -> dict:
+    """Train in ``run_dir`` (replaced), with one class for every object when
+    ``class_agnostic`` (ultralytics' ``single_cls``: the two-stage design's masks); returns
+    ``{"seconds", "epochs", "best", "init"}`` where
     ``best`` is the ultralytics checkpoint of the best epoch (by its fitness on val) and
     ``init`` where training started (``detector.init``: the base's md5 and what carried over,
     :mod:`pipeline.vision.detector_base`).
@@ -128,7 +131,7 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
     if params.init == "base":
         base = load_detector_base(params.base.path, params.base.md5, params.model)
         init = {"from": "base", "base": params.base.path, "base_md5": base.md5}
-        extra["trainer"] = from_base_trainer(base, _names(data_yaml), init)
+        extra["trainer"] = from_base_trainer(base, dataset_names(data_yaml), init)
     data_yaml = scratch_dataset(data_yaml, run_dir.with_name(run_dir.name + "_dataset"))
     model = YOLO(params.model, task="segment")
     progress = TrainingProgress(log, params.epochs)
@@ -141,7 +144,7 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
                 mosaic=params.mosaic, **params.augment.model_dump(),
                 close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
                 project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
-                verbose=False, **extra)
+                verbose=False, single_cls=class_agnostic, **extra)
     progress.on_train_end()
     best = run_dir / "weights" / "best.pt"
     if not best.is_file():
@@ -155,7 +158,9 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
 
 
 def export_detector(checkpoint: Path, params: DetectorParams, data_yaml: Path, out: Path) -> None:
-    """Write the checkpoint's weights as safetensors + ``detector.json`` into ``out``."""
+    """Write the checkpoint's weights as safetensors + ``detector.json`` into ``out``:
+    the architecture, image size, design and the detector's class names (the dataset's;
+    a two-stage detector's YOLO has one class, its classifier these)."""
     offline_ultralytics()
     from safetensors.torch import save_file
     from ultralytics import YOLO
@@ -163,8 +168,8 @@ def export_detector(checkpoint: Path, params: DetectorParams, data_yaml: Path, o
     model = YOLO(str(checkpoint))   # our own run's checkpoint, just written by the trainer
     state = {k: v.detach().float().contiguous() for k, v in model.model.state_dict().items()}
     save_file(state, str(out / WEIGHTS_FILE))
-    names = _names(data_yaml)
-    (out / META_FILE).write_text(json.dumps({"model": params.model, "imgsz": params.imgsz,
+    names = dataset_names(data_yaml)
+    (out / META_FILE).write_text(json.dumps({"model": params.model, "imgsz": params.imgsz, "design": params.design,
                                              "names": {str(k): v for k, v in names.items()}}, indent=1) + "\n")
 
 
@@ -203,8 +208,17 @@ class Detection:
     mask: np.ndarray
 
 
+TOP_CLASSES = 3   # two-stage: a mask is reported under its classifier's best classes, each scored apart
+
+
 class Detector:
-    """The trained detector of a ``models/detector`` directory, safely loaded."""
+    """The trained detector of a ``models/detector`` directory, safely loaded.
+
+    ``one_stage``: YOLO11-seg names its masks. ``two_stage``: a class-agnostic YOLO11-seg
+    finds the masks and the part classifier (:mod:`pipeline.vision.classifier`) names each
+    from its native-resolution RGB-D crop; a mask is reported under its :data:`TOP_CLASSES`
+    most probable classes, confidence = objectness x class probability (a target-aware
+    planner can then take a weaker class hypothesis for the same mask)."""
 
     def __init__(self, directory: str | Path, device: str = "cpu"):
         offline_ultralytics()
@@ -219,29 +233,57 @@ class Detector:
         except (OSError, ValueError) as e:
             raise DetectorError(f"{directory}: not a trained detector ({e}); run `dvc repro detector`") from None
         self.names = {int(k): v for k, v in meta["names"].items()}
+        self.design = meta.get("design", "one_stage")
         self.imgsz = int(meta["imgsz"])
+        mask_names = self.names if self.design == "one_stage" else {0: "object"}
         self.model = YOLO(meta["model"], task="segment")
         from ultralytics.nn.tasks import SegmentationModel
 
-        net = SegmentationModel(meta["model"], nc=len(self.names), verbose=False)
+        net = SegmentationModel(meta["model"], nc=len(mask_names), verbose=False)
         missing, unexpected = net.load_state_dict({k: v for k, v in state.items()}, strict=False)
         if missing or unexpected:
-            raise DetectorError(f"{directory}: weights do not fit {meta['model']} with {len(self.names)} classes")
-        net.names = self.names
+            raise DetectorError(f"{directory}: weights do not fit {meta['model']} with {len(mask_names)} classes")
+        net.names = mask_names
         self.model.model = net.to(torch.device(device)).eval()
         self.device = device
+        self.classifier = None
+        if self.design == "two_stage":
+            from pipeline.vision.classifier import load_classifier
 
-    def detect(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
-        """Detections in an (H, W, 3) uint8 BGR image, masks at the image's size."""
+            self.classifier, classes, self.crop_px = load_classifier(directory)
+            if classes != [self.names[k] for k in sorted(self.names)]:
+                raise DetectorError(f"{directory}: the part classifier's classes differ from {META_FILE}'s names")
+
+    def detect(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None,
+               top_classes: int = TOP_CLASSES) -> list[Detection]:
+        """Detections in an (H, W, 3) uint8 BGR image, masks at the image's size, confidence
+        ``conf`` or more. The two-stage design also needs the frame's (H, W) depth in
+        millimetres, and reports a mask under up to ``top_classes`` classes."""
+        if self.classifier is not None and depth_mm is None:
+            raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
         result = self.model.predict(image_bgr, imgsz=self.imgsz, conf=conf, device=self.device, verbose=False,
                                     retina_masks=True)[0]
         if result.masks is None:
             return []
         boxes = result.boxes
         masks = result.masks.data.cpu().numpy() > 0.5
-        return [Detection(int(c), self.names[int(c)], float(s), tuple(float(x) for x in b), m)
-                for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), masks,
-                                      strict=True)]
+        found = [(int(c), float(s), tuple(float(x) for x in b), m)
+                 for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), masks,
+                                       strict=True) if m.any()]
+        if self.classifier is None:
+            return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found]
+        from pipeline.vision.classifier import class_probabilities
+        from pipeline.vision.crops import object_crop, stack_crops
+
+        crops = stack_crops([object_crop(image_bgr, depth_mm, m, self.crop_px) for _, _, _, m in found],
+                            [-1] * len(found), self.crop_px)
+        probabilities = class_probabilities(self.classifier, crops)   # (N, classes)
+        detections = []
+        for (_, objectness, box, mask), p in zip(found, probabilities, strict=True):
+            for c in np.argsort(-p)[:top_classes]:
+                if objectness * p[c] >= conf:
+                    detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
+        return detections
 
 
 def small_class_names(classes: list[ObjectClass], limit_mm: float) -> set[str]:
@@ -250,9 +292,11 @@ def small_class_names(classes: list[ObjectClass], limit_mm: float) -> set[str]:
 
 
 def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams, split: str, out_dir: Path,
-                      small: set[str] = frozenset(), plots: bool = False) -> dict:
-    """Box and mask mAP50 / mAP50-95 on ``split``, overall and per class present there, and
-    the mean mask mAP50 over the classes named in ``small`` (None when none is present).
+                      small: set[str] = frozenset(), plots: bool = False, class_agnostic: bool = False) -> dict:
+    """ultralytics' own val of the YOLO network: box and mask mAP50 / mAP50-95 on ``split``
+    (at the training size), overall and per class present there, and the mean mask mAP50
+    over the classes named in ``small`` (None when none is present). ``class_agnostic``:
+    every object counts as one class, ``object`` (the two-stage design's YOLO).
     ``plots``: ultralytics also draws its confusion matrices and prediction mosaics into
     ``out_dir``."""
     offline_ultralytics()
@@ -262,8 +306,8 @@ def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams,
     model = YOLO(str(checkpoint))
     metrics = model.val(data=str(data_yaml.resolve()), split=split, imgsz=params.imgsz, batch=params.batch,
                         device=params.device, plots=plots, verbose=False, project=str(out_dir.parent.resolve()),
-                        name=out_dir.name, exist_ok=True)
-    names = _names(data_yaml)
+                        name=out_dir.name, exist_ok=True, single_cls=class_agnostic)
+    names = {0: "object"} if class_agnostic else dataset_names(data_yaml)
     per_class = {}
     for k, class_id in enumerate(metrics.box.ap_class_index):
         per_class[names[int(class_id)]] = {

@@ -3,6 +3,7 @@ vision-enhanced examples drawn from its detections."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,8 +13,11 @@ from pipeline.errors import ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.vision import DetectorParams
 from pipeline.vision.catalogue import read_catalogue
+from pipeline.vision.classifier import classifier_accuracy, save_classifier, train_classifier
+from pipeline.vision.crops import split_views, view_crops
 from pipeline.vision.detector import (
     Detector,
+    dataset_names,
     evaluate_detector,
     export_detector,
     small_class_names,
@@ -21,6 +25,7 @@ from pipeline.vision.detector import (
     training_curve,
 )
 from pipeline.vision.enhance import enhance
+from pipeline.vision.mask_scoring import score_views
 
 
 @dataclass
@@ -29,18 +34,66 @@ class DetectorResult:
     curve: list[dict]         # reports/detector_curve.csv rows
 
 
-PLOTS = {"confusion_matrix_normalized.png": "confusion_matrix.png",   # ultralytics' val plots -> reports
-         "val_batch0_pred.jpg": "test_predictions.jpg"}
+PLOTS = {"confusion/confusion_matrix_normalized.png": "confusion_matrix.png",   # score_views' plot -> reports
+         "val_{split}/val_batch0_pred.jpg": "test_predictions.jpg"}                # ultralytics' val plot
+SCORE_CONF = 0.001   # the confidence floor of the scored detections (AP integrates over confidence)
 PLOT_WIDTH = 1500   # px: ultralytics draws its confusion matrix 3000 px wide
+
+
+def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path, out: Path,
+                   log: Callable[[str], None] = lambda s: None) -> dict:
+    """Train the detector of ``params.design`` on the YOLO dataset ``data`` (its depth images
+    in ``../depth`` of the dataset's directory) and export it to ``out``: YOLO11-seg (class-agnostic for the
+    two-stage design) and, two-stage, the part classifier on the crops of the train split
+    (its val split for the per-epoch accuracy). Returns what the report keeps of training:
+    ``{"train_seconds", "init"}`` and, two-stage, ``"classifier"`` (its training figures)."""
+    two_stage = params.design == "two_stage"
+    trained = train_detector(data, params, seed, run_dir, log=log, class_agnostic=two_stage)
+    export_detector(Path(trained["best"]), params, data, out)
+    report = {"train_seconds": trained["seconds"], "init": trained["init"]}
+    if two_stage:
+        c = params.classifier
+        classes = [name for _, name in sorted(dataset_names(data).items())]
+        crops = {split: view_crops(split_views(data.parent, split, classes), classes, c.crop_px)
+                 for split in ("train", "val")}
+        log(f"training the part classifier on {len(crops['train'])} crops ({c.crop_px} px, width {c.width}, "
+            f"{c.epochs} epochs)")
+        net, report["classifier"] = train_classifier(crops["train"], crops["val"], classes, c.width, c.epochs,
+                                                     c.batch, c.lr, seed, log=log)
+        save_classifier(net, classes, c.crop_px, c.width, out)
+    return report
+
+
+def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorParams, small: set[str],
+                   run_dir: Path, plots: bool = False) -> dict:
+    """The detector in ``detector_dir`` scored on ``split`` of the YOLO dataset ``data`` by
+    :func:`score_views` (native resolution, per class, small parts), with its YOLO
+    network's own ultralytics val under ``"yolo"`` and, two-stage, the classifier's accuracy
+    on the split's true crops. ``plots``: the confusion matrix goes to ``run_dir``'s sibling
+    ``confusion``, ultralytics' plots to ``val_<split>``."""
+    classes = [name for _, name in sorted(dataset_names(data).items())]
+    views = split_views(data.parent, split, classes)
+    detector = Detector(detector_dir, device=params.device)
+    scores = score_views(views, lambda v: detector.detect(v.image_bgr, conf=SCORE_CONF, depth_mm=v.depth_mm),
+                         classes, small, run_dir.with_name("confusion") if plots else None)
+    two_stage = detector.classifier is not None
+    best = run_dir / "weights" / "best.pt"
+    scores["yolo"] = {k: v for k, v in evaluate_detector(best, data, params, split, run_dir.with_name(f"val_{split}"),
+                                                         small=small, plots=plots,
+                                                         class_agnostic=two_stage).items() if k != "per_class"}
+    if two_stage:
+        scores["classifier_accuracy"] = classifier_accuracy(detector.classifier,
+                                                            view_crops(views, classes, detector.crop_px))
+    return scores
 
 
 @stage_flow("detector")
 def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed: int, run_dir: str,
                   out: str) -> DetectorResult:
-    """Train on the scenes' YOLO dataset, export to ``out``, score val and test (per class,
-    and over the catalogue's parts smaller than ``params.small_part_mm``). ultralytics' plots
-    of the scored split (its confusion matrix, predicted and true masks on a batch) are left
-    in ``run_dir``'s sibling ``val_<split>`` (:data:`PLOTS`)."""
+    """Train (:func:`build_detector`) on the scenes' YOLO dataset, export to ``out``, score
+    val and test (:func:`score_detector`: per class, and over the catalogue's parts smaller
+    than ``params.small_part_mm``); the scored split's plots are left beside ``run_dir``
+    (:data:`PLOTS`)."""
     logger = get_run_logger()
     data = Path(data_yaml)
     if not data.is_file():
@@ -48,25 +101,24 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
     images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in ("train", "val", "test")}
     if not images["train"] or not images["val"]:
         raise ConfigError(f"{data.parent}: the train and val splits need images, found {images}")
-    logger.info("training %s on %d images (imgsz %d, %d epochs, %s)", params.model, images["train"],
-                params.imgsz, params.epochs, params.device)
-    trained = train_detector(data, params, seed, Path(run_dir), log=logger.info)
-    best = Path(trained["best"])
-    export_detector(best, params, data, Path(out))
+    logger.info("training %s on %d images (imgsz %d, %d epochs, %s, %s)", params.model, images["train"],
+                params.imgsz, params.epochs, params.device, params.design)
+    built = build_detector(data, params, seed, Path(run_dir), Path(out), log=logger.info)
     small = small_class_names(read_catalogue(objects_dir), params.small_part_mm)
     scored = "test" if images["test"] else "val"
-    scores = {split: evaluate_detector(best, data, params, split, Path(run_dir).with_name(f"val_{split}"),
-                                       small=small, plots=split == scored)
+    scores = {split: score_detector(Path(out), data, split, params, small, Path(run_dir), plots=split == scored)
               for split in ("val", "test") if images[split]}
     test = scores[scored]
     metrics = {
-        "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs, "device": params.device,
-        "images": images, "train_seconds": trained["seconds"], "init": trained["init"],
-        "box_map50": test["box_map50"], "box_map50_95": test["box_map50_95"],
+        "design": params.design, "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs,
+        "device": params.device, "images": images, "train_seconds": built["train_seconds"], "init": built["init"],
         "mask_map50": test["mask_map50"], "mask_map50_95": test["mask_map50_95"],
         "small_part_mm": params.small_part_mm, "small_mask_map50": test["small_mask_map50"],
-        "scored_split": test["split"], "splits": scores,
+        "yolo_mask_map50": test["yolo"]["mask_map50"], "yolo_box_map50": test["yolo"]["box_map50"],
+        "scored_split": scored, "splits": scores,
     }
+    if "classifier" in built:
+        metrics["classifier"] = {**built["classifier"], "test_accuracy": test["classifier_accuracy"]}
     return DetectorResult(metrics, training_curve(Path(run_dir)))
 
 
@@ -75,7 +127,7 @@ def copy_plots(run_dir: str, split: str, reports: Path) -> list[str]:
     most ``PLOT_WIDTH`` wide (they go into git and into the report page)."""
     written = []
     for source, name in PLOTS.items():
-        image = cv2.imread(str(Path(run_dir).with_name(f"val_{split}") / source))
+        image = cv2.imread(str(Path(run_dir).parent / source.format(split=split)))
         if image is None:
             continue
         if image.shape[1] > PLOT_WIDTH:
@@ -87,14 +139,17 @@ def copy_plots(run_dir: str, split: str, reports: Path) -> list[str]:
 
 
 def write_detection_examples(detector_dir: Path, dataset: Path, count: int, reports: Path) -> list[str]:
-    """Vision-enhanced images from the trained detector's masks on ``count`` test images."""
+    """Vision-enhanced images from the trained detector's masks (each under its best class)
+    on ``count`` test images of the YOLO dataset ``dataset`` (their depth beside it, in
+    ``../depth``)."""
     reports.mkdir(parents=True, exist_ok=True)
     detector = Detector(detector_dir)
     images = sorted((dataset / "images" / "test").glob("*_v0.png"))[:count]
     written = []
     for k, path in enumerate(images):
         image = cv2.imread(str(path))
-        detections = detector.detect(image)
+        depth = cv2.imread(str(dataset.parent / "depth" / path.name), cv2.IMREAD_UNCHANGED)
+        detections = detector.detect(image, depth_mm=depth, top_classes=1)
         enhanced, _, _ = enhance(image, [d.mask for d in detections], [d.name for d in detections])
         cv2.imwrite(str(reports / f"detected_{k}.png"), enhanced)
         written.append(f"detected_{k}.png")

@@ -22,7 +22,7 @@ class FakeDetector:
         self.detections = detections
         self.asked: list[float] = []
 
-    def detect(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
+    def detect(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None) -> list[Detection]:
         self.asked.append(conf)
         return [d for d in self.detections if d.confidence >= conf]
 

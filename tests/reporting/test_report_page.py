@@ -46,18 +46,17 @@ def write_reports(root: Path) -> Path:
                        "trainable_parameters": 1000, "processes": 2, "final_loss": 0.5},
         "scenes.json": {"scenes": 3, "images": 6, "images_by_split": {"train": 2, "val": 2, "test": 2},
                         "labelled_objects": 30, "images_per_second": 1.5, "workers_seen": 2},
-        "detector.json": {"model": "yolo11n-seg.yaml", "epochs": 1, "imgsz": 64, "device": "cpu", "train_seconds": 9.0,
-                          "scored_split": "test", "splits": {"test": {"box_map50": 0.1, "box_map50_95": 0.05,
-                                                                      "mask_map50": 0.1, "mask_map50_95": 0.04,
-                                                                      "small_mask_map50": 0.02,
-                                                                      "small_classes": ["Steel_Ball"],
-                                                                      "classes_scored": 2, "per_class": {
-                                                                          "Steel_Ball": {"box_map50": 0.03,
-                                                                                         "mask_map50": 0.02,
-                                                                                         "mask_map50_95": 0.01},
-                                                                          "Valve_Body": {"box_map50": 0.9,
-                                                                                         "mask_map50": 0.8,
-                                                                                         "mask_map50_95": 0.6}}}},
+        "detector.json": {"design": "two_stage", "model": "yolo11n-seg.yaml", "epochs": 1, "imgsz": 64,
+                          "device": "cpu", "train_seconds": 9.0, "scored_split": "test",
+                          "splits": {"test": {"mask_map50": 0.1, "mask_map50_95": 0.04, "small_mask_map50": 0.02,
+                                              "small_classes": ["Steel_Ball"], "classes_scored": 2,
+                                              "classifier_accuracy": 0.9,
+                                              "yolo": {"box_map50": 0.3, "mask_map50": 0.2},
+                                              "per_class": {
+                                                  "Steel_Ball": {"mask_map50": 0.02, "mask_map50_95": 0.01,
+                                                                 "instances": 5},
+                                                  "Valve_Body": {"mask_map50": 0.8, "mask_map50_95": 0.6,
+                                                                 "instances": 7}}}},
                           "small_part_mm": 20},
         "grasp_metrics.json": {"robot": "panda", "sim_backend": "physx_cpu", "runs_per_case": 1, "seconds": 30.0,
                                "cases": [{"id": "c1"}],
@@ -129,8 +128,9 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     assert "| tilted | 2 | 50.0 (9.0-91.0) | 1 | 100.0 (21.0-100.0) | 1 | 0.0 |" in text   # success by family
     assert "| Steel_Ball | 2 | 3 | 50.0 | 100.0 | missed 1 |" in text                 # the isolated benchmark
     assert "held within the robot's attempts 100.0 (34.0-100.0) %" in text
-    assert "| test | 0.1 | 0.05 | 0.1 | 0.04 | 0.02 | 2 |" in text                 # the small-part figure
-    assert text.index("| Valve_Body |  | 0.9 | 0.8 | 0.6 |") < text.index("| Steel_Ball | yes | 0.03 | 0.02 | 0.01 |")
+    assert "| test | 0.1 | 0.04 | 0.02 | 2 | 0.3 | 0.2 | 0.9 |" in text            # the small-part figure
+    assert "Detector two-stage: class-agnostic YOLO11-seg masks" in text
+    assert text.index("| Valve_Body |  | 7 | 0.8 | 0.6 |") < text.index("| Steel_Ball | yes | 5 | 0.02 | 0.01 |")
     assert "detector/confusion_matrix.png" in text
 
 

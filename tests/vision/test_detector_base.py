@@ -83,6 +83,10 @@ def test_init_base_needs_the_md5_and_no_weights():
         type(_params(None)).checked({**good, "init": "base", "weights": "x.pt",
                                      "base": {"path": "models/base/detector", "md5": "a" * 32}},
                                     "params.yaml", "detector")
+    with pytest.raises(ConfigError, match=r"detector\.init: base carries a one-stage detector's classes over"):
+        type(_params(None)).checked({**good, "init": "base", "design": "two_stage",
+                                     "base": {"path": "models/base/detector", "md5": "a" * 32}},
+                                    "params.yaml", "detector")
 
 
 @pytest.mark.sim   # YOLO training

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.params.vision import AugmentParams, DetectorBaseParams, DetectorParams
+from pipeline.params.vision import AugmentParams, ClassifierParams, DetectorBaseParams, DetectorParams
 from pipeline.vision.detector import (
     Detector,
     evaluate_detector,
@@ -23,14 +23,17 @@ from pipeline.vision.detector import (
     train_detector,
     training_curve,
 )
-from pipeline.vision.labels import mask_polygon, yolo_line
+from pipeline.vision.labels import mask_polygon, polygon_mask, yolo_line
 
 SIZE = 96
 
 
 def _synthetic_dataset(root, images_per_split: int = 6):
-    """Discs (class 0) and squares (class 1) on noise, labelled from their masks."""
+    """Discs (class 0) and squares (class 1) on noise, labelled from their masks; their
+    depth images (mm, the shapes 20 mm nearer than the floor) in ``root/../depth``, as the
+    scenes stage lays them out."""
     rng = np.random.default_rng(0)
+    (root.parent / "depth").mkdir(parents=True, exist_ok=True)
     for split in ("train", "val", "test"):
         (root / "images" / split).mkdir(parents=True)
         (root / "labels" / split).mkdir(parents=True)
@@ -47,19 +50,23 @@ def _synthetic_dataset(root, images_per_split: int = 6):
                 image[mask.astype(bool)] = (40, 200, 220) if class_id == 0 else (220, 80, 40)
                 lines.append(yolo_line(class_id, mask_polygon(mask.astype(bool)), SIZE, SIZE))
             cv2.imwrite(str(root / "images" / split / f"im{k}.png"), image)
+            near = sum(polygon_mask(line, SIZE, SIZE)[1] for line in lines).astype(bool)
+            cv2.imwrite(str(root.parent / "depth" / f"im{k}.png"), np.where(near, 380, 400).astype(np.uint16))
             (root / "labels" / split / f"im{k}.txt").write_text("\n".join(lines) + "\n")
     data = root / "data.yaml"
     data.write_text('train: images/train\nval: images/val\ntest: images/test\nnames:\n  0: "Disc"\n  1: "Square"\n')
     return data
 
 
-def _params(weights):
-    return DetectorParams(model="yolo11n-seg.yaml", weights=weights, epochs=1, imgsz=64, batch=4, nominal_batch=4,
+def _params(weights, design: str = "one_stage"):
+    return DetectorParams(design=design, model="yolo11n-seg.yaml", weights=weights, epochs=1, imgsz=64, batch=4,
+                          nominal_batch=4,
                           warmup_epochs=0.0, workers=0, patience=10, optimizer="AdamW", lr0=0.002, mosaic=0.0,
                           close_mosaic=0, device="cpu", init="scratch",
                           augment=AugmentParams(degrees=180, flipud=0.5, fliplr=0.5, scale=0.15, translate=0.1),
                           small_part_mm=20,
-                          base=DetectorBaseParams(path="models/base/detector", md5=None))
+                          base=DetectorBaseParams(path="models/base/detector", md5=None),
+                          classifier=ClassifierParams(crop_px=16, width=4, epochs=2, batch=4, lr=0.01))
 
 
 def _loopback(host: str) -> bool:
@@ -117,6 +124,36 @@ def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_netw
     assert not list((tmp_path / "dataset").rglob("*.cache"))   # the stage's input is left as it was
     assert no_network == []                          # not one connection or lookup was tried
     assert (tmp_path / ".cache" / "ultralytics" / "Ultralytics" / "Arial.ttf").is_file()
+
+
+@pytest.mark.sim   # YOLO training and prediction
+def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_path, no_network, monkeypatch):
+    from pipeline.vision.detector import DetectorError
+    from pipeline.vision.detector_flow import build_detector, score_detector
+
+    monkeypatch.chdir(tmp_path)
+    data = _synthetic_dataset(tmp_path / "dataset")
+    params = _params(weights=None, design="two_stage")
+    out, run = tmp_path / "model", tmp_path / "runs" / "train"
+    out.mkdir()
+    built = build_detector(data, params, seed=0, run_dir=run, out=out)
+    assert built["classifier"]["train_crops"] == 12 and built["classifier"]["val_crops"] == 12
+    detector = Detector(out)
+    assert detector.design == "two_stage" and detector.names == {0: "Disc", 1: "Square"}
+    image = cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "im0.png"))
+    depth = cv2.imread(str(tmp_path / "depth" / "im0.png"), cv2.IMREAD_UNCHANGED)
+    for d in detector.detect(image, conf=0.0, depth_mm=depth):   # an untrained YOLO may find nothing
+        assert d.mask.shape == (SIZE, SIZE) and d.name in ("Disc", "Square") and 0.0 <= d.confidence <= 1.0
+    with pytest.raises(DetectorError, match="pass the frame's depth"):
+        detector.detect(image, conf=0.0)
+    scores = score_detector(out, data, "test", params, small={"Disc"}, run_dir=run)
+    assert 0.0 <= scores["classifier_accuracy"] <= 1.0 and scores["yolo"]["classes_scored"] <= 1
+    assert 0.0 <= scores["mask_map50"] <= 1.0 and set(scores["per_class"]) <= {"Disc", "Square"}
+    meta = json.loads((out / "classifier.json").read_text())
+    (out / "classifier.json").write_text(json.dumps({**meta, "classes": ["Square", "Disc"]}))
+    with pytest.raises(DetectorError, match="classifier's classes differ"):
+        Detector(out)
+    assert no_network == []
 
 
 def test_training_keeps_the_process_torch_threads(monkeypatch):
