@@ -892,6 +892,7 @@ stages:
       - pipeline/vision/detector_base.py
       - pipeline/vision/enhance.py
       - pipeline/vision/labels.py
+      - pipeline/vision/mask_scoring.py
       - pipeline/vision/offline.py
       - pipeline/vision/primitives.py
       - pipeline/vision/shapes.py

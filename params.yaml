@@ -290,11 +290,14 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
     path: models/base/detector   # `assemmate promote detector`: a models/detector copy, tracked by `dvc add`
     md5: null                # its md5, printed by promote: another detector there is refused, a new one reruns
   classifier:                # two_stage: the part classifier (pipeline/vision/classifier.py)
-    crop_px: 48              # a crop (the mask's box x 1.25 + 6 px, at native resolution) is resampled to this
+    crop_px: 40              # a crop (the mask's box x 1.25 + 6 px, at native resolution) is resampled to this
+                             # (48 px and 8 epochs: 248 s of training for 0.925 test accuracy; 40 and 6: 150 s, 0.919)
     width: 16                # channels of the first of four conv blocks (then 2x, 4x, 4x)
-    epochs: 12
+    epochs: 6                # ~8,400 crops (true and first-stage masks): 2.5 min on 2 cores
     batch: 64
     lr: 0.003                # peak of the one-cycle schedule (AdamW)
+    first_stage_masks: true  # also train on the first stage's own masks of the train split (confidence >= 0.1,
+                             # IoU >= 0.5 with a true mask, whose class they take), not only on the true masks
 
 grasp:                       # stage grasp: QA answers -> grasp plans run by a Panda in ManiSkill
   robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with

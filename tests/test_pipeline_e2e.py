@@ -313,6 +313,8 @@ def check_vision(root: Path) -> None:
     assert (root / "models" / "detector" / "weights.safetensors").is_file()
     assert (root / "reports" / "detector_curve.csv").read_text().startswith("epoch,")
     assert "small_mask_map50" in detector and detector["splits"]["test"]["per_class"]
+    assert detector["design"] == "two_stage" and detector["classifier"]["train_crops"] > 0   # masks, then names
+    assert (root / "models" / "detector" / "classifier.safetensors").is_file()
     names = yaml.safe_load((data / "yolo" / "data.yaml").read_text())["names"]
     assert scenes["classes_in_scenes"] == len(names) < scenes["classes_in_catalogue"]   # the head: the scenes' classes
     assert png(root / "reports" / "detector" / "confusion_matrix.png")

@@ -94,11 +94,13 @@ class ClassifierParams(Section):
     """The two-stage design's part classifier (:mod:`pipeline.vision.classifier`), trained on
     native-resolution RGB-D crops of the scenes' labelled objects."""
 
-    crop_px: Annotated[int, Field(ge=16, multiple_of=16)]   # a crop is resampled to crop_px x crop_px
+    crop_px: Annotated[int, Field(ge=16)]    # a crop is resampled to crop_px x crop_px (4 poolings: >= 16)
     width: Annotated[int, Field(ge=4)]                       # channels of the first conv block (then 2x, 4x, 4x)
     epochs: Annotated[int, Field(ge=1)]
     batch: Annotated[int, Field(ge=1)]
     lr: Annotated[float, Field(gt=0)]                        # peak of the one-cycle schedule (AdamW)
+    first_stage_masks: bool            # also train on the first stage's own masks of the train split (matched
+                                       # to a true mask), not only on the true masks
 
 
 class DetectorParams(Section):

@@ -16,6 +16,7 @@ beside the image.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,7 @@ import numpy as np
 
 from pipeline.errors import AssemMateError
 from pipeline.vision.labels import polygon_mask
+from pipeline.vision.mask_scoring import mask_iou
 
 CROP_MARGIN = 1.25     # the window is this much larger than the mask's box ...
 CROP_PAD_PX = 6        # ... plus this many pixels
@@ -123,3 +125,27 @@ def view_crops(views: list[LabelledView], classes: list[str], size: int) -> Crop
             crops.append(object_crop(view.image_bgr, view.depth_mm, mask, size))
             labels.append(index[name])
     return stack_crops(crops, labels, size)
+
+
+def matched_crops(views: list[LabelledView], predict: Callable[[LabelledView], list[np.ndarray]], classes: list[str],
+                  size: int, min_iou: float) -> Crops:
+    """Crops of the masks ``predict(view)`` finds, each labelled with the class of the true
+    mask it overlaps most when their IoU is at least ``min_iou`` (the others are left out):
+    the classifier then also learns from masks as the first stage draws them (ragged,
+    grown into a neighbour, cut by an occluder), not only from the true ones."""
+    index = {name: k for k, name in enumerate(classes)}
+    crops, labels = [], []
+    for view in views:
+        predicted = predict(view)
+        iou = mask_iou(view.masks, predicted)           # (true, predicted)
+        for j, mask in enumerate(predicted):
+            if iou.shape[0] and iou[:, j].max() >= min_iou:
+                crops.append(object_crop(view.image_bgr, view.depth_mm, mask, size))
+                labels.append(index[view.names[int(iou[:, j].argmax())]])
+    return stack_crops(crops, labels, size)
+
+
+def joined(*parts: Crops) -> Crops:
+    """The crops of ``parts`` one after another."""
+    return Crops(np.concatenate([p.images for p in parts]), np.concatenate([p.scales for p in parts]),
+                 np.concatenate([p.labels for p in parts]))

@@ -261,15 +261,7 @@ class Detector:
         millimetres, and reports a mask under up to ``top_classes`` classes."""
         if self.classifier is not None and depth_mm is None:
             raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
-        result = self.model.predict(image_bgr, imgsz=self.imgsz, conf=conf, device=self.device, verbose=False,
-                                    retina_masks=True)[0]
-        if result.masks is None:
-            return []
-        boxes = result.boxes
-        masks = result.masks.data.cpu().numpy() > 0.5
-        found = [(int(c), float(s), tuple(float(x) for x in b), m)
-                 for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), masks,
-                                       strict=True) if m.any()]
+        found = predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)
         if self.classifier is None:
             return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found]
         from pipeline.vision.classifier import class_probabilities
@@ -284,6 +276,21 @@ class Detector:
                 if objectness * p[c] >= conf:
                     detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
         return detections
+
+
+def predicted_masks(model: Any, image_bgr: np.ndarray, imgsz: int, conf: float,
+                    device: str = "cpu") -> list[tuple[int, float, tuple[float, float, float, float], np.ndarray]]:
+    """``(class id, confidence, box, mask)`` of each non-empty mask an ultralytics YOLO-seg
+    ``model`` predicts in an (H, W, 3) BGR image at ``imgsz``, confidence ``conf`` or more;
+    masks (H, W) bool at the image's size."""
+    result = model.predict(image_bgr, imgsz=imgsz, conf=conf, device=device, verbose=False, retina_masks=True)[0]
+    if result.masks is None:
+        return []
+    boxes = result.boxes
+    masks = result.masks.data.cpu().numpy() > 0.5
+    return [(int(c), float(s), tuple(float(x) for x in b), m)
+            for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), masks, strict=True)
+            if m.any()]
 
 
 def small_class_names(classes: list[ObjectClass], limit_mm: float) -> set[str]:

@@ -14,18 +14,20 @@ from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.vision import DetectorParams
 from pipeline.vision.catalogue import read_catalogue
 from pipeline.vision.classifier import classifier_accuracy, save_classifier, train_classifier
-from pipeline.vision.crops import split_views, view_crops
+from pipeline.vision.crops import joined, matched_crops, split_views, view_crops
 from pipeline.vision.detector import (
     Detector,
     dataset_names,
     evaluate_detector,
     export_detector,
+    predicted_masks,
     small_class_names,
     train_detector,
     training_curve,
 )
 from pipeline.vision.enhance import enhance
 from pipeline.vision.mask_scoring import score_views
+from pipeline.vision.offline import offline_ultralytics
 
 
 @dataclass
@@ -36,7 +38,10 @@ class DetectorResult:
 
 PLOTS = {"confusion/confusion_matrix_normalized.png": "confusion_matrix.png",   # score_views' plot -> reports
          "val_{split}/val_batch0_pred.jpg": "test_predictions.jpg"}                # ultralytics' val plot
-SCORE_CONF = 0.001   # the confidence floor of the scored detections (AP integrates over confidence)
+FIRST_STAGE_CONF = 0.1   # the first stage's masks the classifier also trains on: this confident ...
+FIRST_STAGE_IOU = 0.5    # ... and over a true mask by this IoU (whose class they take)
+SCORE_CONF = 0.01    # the confidence floor of the scored detections (AP integrates over confidence; 0.001,
+                     # ultralytics' val floor, doubles the scoring time for the last 1-2 % of recall)
 PLOT_WIDTH = 1500   # px: ultralytics draws its confusion matrix 3000 px wide
 
 
@@ -47,6 +52,9 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
     two-stage design) and, two-stage, the part classifier on the crops of the train split
     (its val split for the per-epoch accuracy). Returns what the report keeps of training:
     ``{"train_seconds", "init"}`` and, two-stage, ``"classifier"`` (its training figures)."""
+    offline_ultralytics()
+    from ultralytics import YOLO
+
     two_stage = params.design == "two_stage"
     trained = train_detector(data, params, seed, run_dir, log=log, class_agnostic=two_stage)
     export_detector(Path(trained["best"]), params, data, out)
@@ -54,8 +62,15 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
     if two_stage:
         c = params.classifier
         classes = [name for _, name in sorted(dataset_names(data).items())]
-        crops = {split: view_crops(split_views(data.parent, split, classes), classes, c.crop_px)
-                 for split in ("train", "val")}
+        views = {split: split_views(data.parent, split, classes) for split in ("train", "val")}
+        crops = {split: view_crops(v, classes, c.crop_px) for split, v in views.items()}
+        if c.first_stage_masks:
+            first_stage = YOLO(trained["best"])   # our own run's checkpoint, just written by the trainer
+            found = matched_crops(views["train"], lambda v: [m for *_, m in predicted_masks(
+                first_stage, v.image_bgr, params.imgsz, FIRST_STAGE_CONF, params.device)], classes, c.crop_px,
+                FIRST_STAGE_IOU)
+            log(f"{len(found)} of the first stage's masks on the train split match a true one")
+            crops["train"] = joined(crops["train"], found)
         log(f"training the part classifier on {len(crops['train'])} crops ({c.crop_px} px, width {c.width}, "
             f"{c.epochs} epochs)")
         net, report["classifier"] = train_classifier(crops["train"], crops["val"], classes, c.width, c.epochs,
@@ -91,9 +106,9 @@ def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorP
 def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed: int, run_dir: str,
                   out: str) -> DetectorResult:
     """Train (:func:`build_detector`) on the scenes' YOLO dataset, export to ``out``, score
-    val and test (:func:`score_detector`: per class, and over the catalogue's parts smaller
-    than ``params.small_part_mm``); the scored split's plots are left beside ``run_dir``
-    (:data:`PLOTS`)."""
+    the test split, or val without test scenes (:func:`score_detector`: per class, and over
+    the catalogue's parts smaller than ``params.small_part_mm``); its plots are left beside
+    ``run_dir`` (:data:`PLOTS`). Val picks YOLO's best epoch and tracks the classifier."""
     logger = get_run_logger()
     data = Path(data_yaml)
     if not data.is_file():
@@ -106,8 +121,7 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
     built = build_detector(data, params, seed, Path(run_dir), Path(out), log=logger.info)
     small = small_class_names(read_catalogue(objects_dir), params.small_part_mm)
     scored = "test" if images["test"] else "val"
-    scores = {split: score_detector(Path(out), data, split, params, small, Path(run_dir), plots=split == scored)
-              for split in ("val", "test") if images[split]}
+    scores = {scored: score_detector(Path(out), data, scored, params, small, Path(run_dir), plots=True)}
     test = scores[scored]
     metrics = {
         "design": params.design, "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs,

@@ -14,11 +14,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pipeline.vision.crops import LabelledView
 from pipeline.vision.offline import offline_ultralytics
+
+if TYPE_CHECKING:
+    from pipeline.vision.crops import LabelledView
 
 IOU_THRESHOLDS = np.linspace(0.5, 0.95, 10)
 
@@ -34,7 +37,7 @@ def mask_iou(truth: list[np.ndarray], predicted: list[np.ndarray]) -> np.ndarray
     return inter / np.maximum(union, 1.0)
 
 
-def score_views(views: list[LabelledView], detect: Callable[[LabelledView], list], classes: list[str],
+def score_views(views: list["LabelledView"], detect: Callable[[LabelledView], list], classes: list[str],
                 small: set[str] = frozenset(), confusion_dir: Path | None = None) -> dict:
     """Mask mAP50 and mAP50-95 over ``views``, per class present in the truth, and the mean
     mask mAP50 over the classes named in ``small`` (None when none is present).

@@ -75,3 +75,17 @@ def test_a_view_without_its_depth_is_a_clear_error(tmp_path):
     (tmp_path / "depth" / "scene_0000_v0.png").unlink()
     with pytest.raises(CropError, match="depth.*run `dvc repro scenes`"):
         split_views(tmp_path / "yolo", "test", ["Beaker"])
+
+
+def test_first_stage_masks_take_the_class_of_the_true_mask_they_overlap(tmp_path):
+    from pipeline.vision.crops import joined, matched_crops
+
+    ball, nut = _disc((40, 40), 10), _disc((110, 70), 12)
+    _dataset(tmp_path, [yolo_line(0, mask_polygon(ball), 160, 120), yolo_line(1, mask_polygon(nut), 160, 120)])
+    views = split_views(tmp_path / "yolo", "test", ["Ball", "Nut"])
+    shifted = np.roll(nut, 3, axis=1)                         # IoU with the nut about 0.8: kept, a nut
+    stray = _disc((40, 100), 8)                               # over nothing: left out
+    crops = matched_crops(views, lambda v: [shifted, stray], ["Ball", "Nut"], size=16, min_iou=0.5)
+    assert crops.labels.tolist() == [1]
+    both = joined(view_crops(views, ["Ball", "Nut"], size=16), crops)
+    assert both.labels.tolist() == [0, 1, 1] and both.images.shape == (3, 5, 16, 16)

@@ -66,7 +66,8 @@ def _params(weights, design: str = "one_stage"):
                           augment=AugmentParams(degrees=180, flipud=0.5, fliplr=0.5, scale=0.15, translate=0.1),
                           small_part_mm=20,
                           base=DetectorBaseParams(path="models/base/detector", md5=None),
-                          classifier=ClassifierParams(crop_px=16, width=4, epochs=2, batch=4, lr=0.01))
+                          classifier=ClassifierParams(crop_px=16, width=4, epochs=2, batch=4, lr=0.01,
+                                                      first_stage_masks=True))
 
 
 def _loopback(host: str) -> bool:
@@ -137,7 +138,7 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     out, run = tmp_path / "model", tmp_path / "runs" / "train"
     out.mkdir()
     built = build_detector(data, params, seed=0, run_dir=run, out=out)
-    assert built["classifier"]["train_crops"] == 12 and built["classifier"]["val_crops"] == 12
+    assert built["classifier"]["train_crops"] >= 12 and built["classifier"]["val_crops"] == 12   # + matched masks
     detector = Detector(out)
     assert detector.design == "two_stage" and detector.names == {0: "Disc", 1: "Square"}
     image = cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "im0.png"))
