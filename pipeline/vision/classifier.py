@@ -73,16 +73,16 @@ def _augment(crops: torch.Tensor, colour_jitter: float, rng: np.random.Generator
 
 
 def train_classifier(train: Crops, val: Crops, classes: list[str], width: int, epochs: int, batch: int, lr: float,
-                     seed: int, colour_jitter: float = 0.08, label_smoothing: float = 0.05,
+                     seed: int, colour_jitter: float = 0.08, label_smoothing: float = 0.05, device: str = "cpu",
                      log: Callable[[str], None] = lambda s: None) -> tuple[PartClassifier, dict]:
-    """Train on ``train`` (AdamW, one-cycle learning rate peaking at ``lr``) and return the
-    network (eval mode) with ``{"seconds", "epochs", "train_crops", "val_crops",
-    "val_accuracy"}``. Deterministic by ``seed`` on one device."""
+    """Train on ``train`` (AdamW, one-cycle learning rate peaking at ``lr``) on ``device``
+    and return the network (eval mode, on the CPU) with ``{"seconds", "epochs",
+    "train_crops", "val_crops", "val_accuracy"}``. Deterministic by ``seed`` on one device."""
     if len(train) < batch:
         raise ClassifierError(f"{len(train)} training crops, fewer than a batch of {batch}")
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    net = PartClassifier(len(classes), width)
+    net = PartClassifier(len(classes), width).to(device)
     images, scales, labels = (torch.from_numpy(a) for a in (train.images, train.scales, train.labels))
     steps_per_epoch = len(train) // batch
     optimiser = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
@@ -93,8 +93,8 @@ def train_classifier(train: Crops, val: Crops, classes: list[str], width: int, e
         order = torch.from_numpy(rng.permutation(len(train)))
         for step in range(steps_per_epoch):
             chosen = order[step * batch:(step + 1) * batch]
-            logits = net(_augment(images[chosen], colour_jitter, rng), scales[chosen])
-            loss = nn.functional.cross_entropy(logits, labels[chosen], label_smoothing=label_smoothing)
+            logits = net(_augment(images[chosen], colour_jitter, rng).to(device), scales[chosen].to(device))
+            loss = nn.functional.cross_entropy(logits, labels[chosen].to(device), label_smoothing=label_smoothing)
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -102,17 +102,19 @@ def train_classifier(train: Crops, val: Crops, classes: list[str], width: int, e
         accuracy = classifier_accuracy(net, val)
         log(f"classifier epoch {epoch + 1}/{epochs}: loss {loss.item():.3f}, val accuracy "
             f"{accuracy if accuracy is None else round(accuracy, 3)} ({time.perf_counter() - start:.0f} s)")
-    net.eval()
+    net = net.cpu().eval()
     return net, {"seconds": round(time.perf_counter() - start, 1), "epochs": epochs, "train_crops": len(train),
                  "val_crops": len(val), "val_accuracy": classifier_accuracy(net, val)}
 
 
 @torch.no_grad()
 def class_probabilities(net: PartClassifier, crops: Crops, batch: int = 256) -> np.ndarray:
-    """(N, classes) softmax probabilities of ``crops``."""
+    """(N, classes) softmax probabilities of ``crops``, on the device the network is on."""
     net.eval()
-    out = [torch.softmax(net(torch.from_numpy(crops.images[k:k + batch]), torch.from_numpy(crops.scales[k:k + batch])),
-                         dim=1) for k in range(0, len(crops), batch)]
+    device = next(net.parameters()).device
+    out = [torch.softmax(net(torch.from_numpy(crops.images[k:k + batch]).to(device),
+                             torch.from_numpy(crops.scales[k:k + batch]).to(device)), dim=1).cpu()
+           for k in range(0, len(crops), batch)]
     return torch.cat(out).numpy() if out else np.zeros((0, net.head[-1].out_features), np.float32)
 
 

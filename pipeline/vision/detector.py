@@ -251,6 +251,7 @@ class Detector:
             from pipeline.vision.classifier import load_classifier
 
             self.classifier, classes, self.crop_px = load_classifier(directory)
+            self.classifier.to(torch.device(device))
             if classes != [self.names[k] for k in sorted(self.names)]:
                 raise DetectorError(f"{directory}: the part classifier's classes differ from {META_FILE}'s names")
 

@@ -74,7 +74,7 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
         log(f"training the part classifier on {len(crops['train'])} crops ({c.crop_px} px, width {c.width}, "
             f"{c.epochs} epochs)")
         net, report["classifier"] = train_classifier(crops["train"], crops["val"], classes, c.width, c.epochs,
-                                                     c.batch, c.lr, seed, log=log)
+                                                     c.batch, c.lr, seed, device=params.device, log=log)
         save_classifier(net, classes, c.crop_px, c.width, out)
     return report
 
