@@ -47,10 +47,11 @@ PLOT_WIDTH = 1500   # px: ultralytics draws its confusion matrix 3000 px wide
 
 def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path, out: Path,
                    log: Callable[[str], None] = lambda s: None) -> dict:
-    """Train the detector of ``params.design`` on the YOLO dataset ``data`` (its depth images
-    in ``../depth`` of the dataset's directory) and export it to ``out``: YOLO11-seg (class-agnostic for the
-    two-stage design) and, two-stage, the part classifier on the crops of the train split
-    (its val split for the per-epoch accuracy). Returns what the report keeps of training:
+    """Train the detector of ``params.design`` on the YOLO dataset ``data`` (its depth
+    images in ``../depth`` of the dataset's directory) and export it to ``out``: YOLO11-seg
+    (class-agnostic for the two-stage design) and, two-stage, the part classifier on the
+    crops of the train split's true masks and of the first stage's own masks matched to
+    them (its val split for the per-epoch accuracy). Returns what the report keeps of training:
     ``{"train_seconds", "init"}`` and, two-stage, ``"classifier"`` (its training figures)."""
     offline_ultralytics()
     from ultralytics import YOLO
