@@ -786,6 +786,7 @@ stages:
       - pipeline/vision/dataset.py
       - pipeline/vision/enhance.py
       - pipeline/vision/labels.py
+      - pipeline/vision/layout.py
       - pipeline/vision/objects.py
       - pipeline/vision/offline.py
       - pipeline/vision/primitives.py
@@ -841,6 +842,7 @@ stages:
       - pipeline/vision/detector_flow.py
       - pipeline/vision/enhance.py
       - pipeline/vision/labels.py
+      - pipeline/vision/layout.py
       - pipeline/vision/mask_scoring.py
       - pipeline/vision/offline.py
       - ${paths.objects}

@@ -217,9 +217,14 @@ scoring:                     # how evaluate, baseline@* and ablate@* answer thei
                              # seconds_per_question (DESIGN.md's inference time); null: time every question
 
 scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> YOLO segmentation dataset
-  products: [HTRV16M_B0A]   # a scene holds one product's graspable objects, filled up from its family (null: every product)
-  scenes: 80                 # settled scenes (split train/val/test by scene); paper profile: 500 x 4 views = 2,000 images
-  views_per_scene: 4         # randomised camera + lights per settled scene (one image each)
+  products: null             # a scene holds one product's graspable objects, filled up from its family's (null: every
+                             # product with graspable objects; the scenes cycle over them, each product its share)
+  unseen_products: [CR06A, PRV10M]   # of those, products the detector never sees in training: their scenes form the
+                             # `unseen` split, scored apart (a product added after training); their own parts are in
+                             # no other scene. QA's split.test_products (the robot's) must not be here
+  scenes: 108                # settled scenes (split train/val/test by scene, within each product); paper profile:
+                             # 500 x 4 views = 2,000 images
+  views_per_scene: 3         # randomised camera + lights per settled scene (one image each)
   objects_per_scene: 22      # paper: 22
   image_width: 640
   image_height: 480
@@ -291,9 +296,11 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
     md5: null                # its md5, printed by promote: another detector there is refused, a new one reruns
   classifier:                # two_stage: the part classifier (pipeline/vision/classifier.py)
     crop_px: 40              # a crop (the mask's box x 1.25 + 6 px, at native resolution) is resampled to this
-                             # (48 px and 8 epochs: 248 s of training for 0.925 test accuracy; 40 and 6: 150 s, 0.919)
+                             # (20 classes, one product's scenes: 48 px, 8 epochs: 248 s, 0.925 test accuracy;
+                             # 40 px, 6 epochs: 150 s, 0.919)
     width: 16                # channels of the first of four conv blocks (then 2x, 4x, 4x)
-    epochs: 6                # ~8,400 crops (true and first-stage masks): 2.5 min on 2 cores
+    epochs: 12               # ~6,200 crops of 154 classes (true and first-stage masks): 3 min on 2 cores (6: test
+                             # accuracy 0.39, 12: 0.46, width 24 at 12: 0.46 in twice the time)
     batch: 64
     lr: 0.003                # peak of the one-cycle schedule (AdamW)
     first_stage_masks: true  # also train on the first stage's own masks of the train split (confidence >= 0.1,
@@ -322,18 +329,19 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
                              # (target-aware perception; null: off)
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
-  isolated_poses: 3          # the grasp benchmark beside the episodes: every class of the test scenes alone in the
-                             # tray at up to this many of its rest poses there (lying on the floor only; seeded
-                             # order), picked by the geometric planner from ground truth (per-class success, the
-                             # gripper's limits); 0: off
-  clutter_picks: 2           # the in-clutter grasp benchmark: up to this many free objects of each class in the test
-                             # scenes (nothing lies on them) picked once each from the scene's initial state, from
+  isolated_poses: 2          # the grasp benchmark beside the episodes: every class of the test scenes the planning
+                             # cases run in (their products') alone in the tray at up to this many of its rest poses
+                             # there (lying on the floor only; seeded order), picked by the geometric planner from
+                             # ground truth (per-class success, the gripper's limits); 0: off
+  clutter_picks: 1           # the in-clutter grasp benchmark: up to this many free objects of each class in those
+                             # test scenes (nothing lies on them) picked once each from the scene's initial state, from
                              # ground truth (per-class success in clutter, apart from planning); 0: off; null:
                              # every free object
   cases:
-    single: 6                # single-hop planning cases (paper 10)
-    multi: 4                 # multi-hop planning cases (paper 10)
-    runs: 2                  # runs a case, each in another held-out scene (paper 10)
+    single: 12               # single-hop planning cases (paper 10), drawn over the held-out products
+    multi: 8                 # multi-hop planning cases (paper 10)
+    runs: 1                  # runs a case, each in another held-out scene of its product's family (paper 10; fewer
+                             # where fewer scenes hold its targets: a second run in one scene repeats the first)
     max_targets: 4           # a multi-hop answer's first targets kept
     prefer_buried: true      # run a case in the scenes where its first target is most buried
     answers: predicted       # predicted: the QA model's answers drive the robot | gold: the reference answers

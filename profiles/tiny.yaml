@@ -32,8 +32,11 @@ comparison.zero_shot.max_answer_tokens: 8
 # half of the 240 held-out questions timed at batch 1 (evenly spread), so the comparison's
 # 8-question sample holds timed ones for its latency plot
 scoring.timed_questions: 120
-# 4 scenes of one view (2 train, 1 val, 1 test), small images, quick settling
-scenes.scenes: 4
+# 7 scenes of one view: 4 of the robot's product (2 train, 1 val, 1 test) and 3 of a product
+# the detector never trains on (split unseen); small images, quick settling
+scenes.products: [HTRV16M_B0A, CR06A]
+scenes.unseen_products: [CR06A]
+scenes.scenes: 7
 scenes.views_per_scene: 1
 scenes.objects_per_scene: 12
 scenes.image_width: 320

@@ -302,11 +302,13 @@ def check_comparison(root: Path, params: dict) -> None:
 def check_vision(root: Path) -> None:
     """objects -> scenes (two render processes) -> detector (one tiny epoch), offline."""
     scenes = json.loads((root / "reports" / "scenes.json").read_text())
-    assert scenes["images"] == 4 and scenes["images_by_split"] == {"train": 2, "val": 1, "test": 1}
+    assert scenes["images"] == 7 and scenes["images_by_split"] == {"train": 2, "val": 1, "test": 1, "unseen": 3}
+    assert scenes["products"] == 2 and scenes["unseen_products"] == ["CR06A"]
     assert scenes["workers_seen"] == 2 and scenes["labelled_objects"] > 0
     data = root / "data" / "scenes"
     assert len(list((data / "yolo" / "labels" / "train").glob("*.txt"))) == 2
-    assert len(list((data / "annotations").glob("*.json"))) == 4
+    assert len(list((data / "annotations").glob("*.json"))) == 7
+    assert len(list((data / "yolo" / "labels" / "unseen").glob("*.txt"))) == 3
     assert png(root / "reports" / "scenes" / "example_0.png")
     detector = json.loads((root / "reports" / "detector.json").read_text())
     assert 0.0 <= detector["mask_map50"] <= 1.0 and detector["scored_split"] == "test"
@@ -316,7 +318,9 @@ def check_vision(root: Path) -> None:
     assert detector["design"] == "two_stage" and detector["classifier"]["train_crops"] > 0   # masks, then names
     assert (root / "models" / "detector" / "classifier.safetensors").is_file()
     names = yaml.safe_load((data / "yolo" / "data.yaml").read_text())["names"]
-    assert scenes["classes_in_scenes"] == len(names) < scenes["classes_in_catalogue"]   # the head: the scenes' classes
+    assert len(names) < scenes["classes_in_scenes"] < scenes["classes_in_catalogue"]    # the head: none only CR06A's
+    assert list(detector["per_product"]) == ["HTRV16M_B0A"] and detector["unseen"]["products"] == ["CR06A"]
+    assert 0.0 <= detector["unseen"]["known_share"] < 1.0 and "agnostic_mask_map50" in detector["unseen"]
     assert png(root / "reports" / "detector" / "confusion_matrix.png")
     assert (root / "reports" / "detector" / "test_predictions.jpg").read_bytes()[:2] == b"\xff\xd8"   # a JPEG
 
@@ -414,7 +418,7 @@ def test_tiny_profile_runs_every_stage_then_a_remote_restores_it(clone, tmp_path
     the report page; last the run through a DVC remote into a fresh clone."""
     exp_run_tiny(clone)
     params = yaml.safe_load((clone / "params.yaml").read_text())
-    assert params["align"]["train_pairs"] == 32 and params["scenes"]["scenes"] == 4     # the profile applied
+    assert params["align"]["train_pairs"] == 32 and params["scenes"]["scenes"] == 7     # the profile applied
     stages = set(run(["dvc", "stage", "list", "--name-only"], clone).stdout.split())
     assert {"ingest", "align", "baseline@document_lora", "ablate@softmax", "efficiency@quarter", "compare", "grasp",
             "report"} <= stages

@@ -11,7 +11,8 @@ reference one with ``cases.answers: gold``:
 
 Each case runs ``runs`` times, each in another test-split scene holding all its targets:
 with ``prefer_buried`` the scenes where the first target has most objects on it first, else
-in seeded random order; with fewer scenes than runs they repeat.
+in seeded random order; with fewer such scenes than runs, once in each (a run again in the
+same scene would repeat the same simulation, not add a sample).
 """
 
 from __future__ import annotations
@@ -127,7 +128,7 @@ def scenes_for_case(case: PlanningCase, scenes: list[dict], params: CasesParams,
     ranked = [fitting[i] for i in order]
     if params.prefer_buried:
         ranked.sort(key=lambda s: -_buried(s, case.targets[0]))
-    return [ranked[r % len(ranked)] for r in range(params.runs)]
+    return ranked[:params.runs]
 
 
 def _test_objects(scenes: list[dict], left_out: Callable[[dict], set[int]]) -> dict[str, list[tuple[dict, dict]]]:

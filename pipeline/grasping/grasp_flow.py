@@ -183,10 +183,13 @@ def grasp_flow(objects_dir: str, scenes_dir: str, predictions_path: str, detecto
         raise GraspRunError("no planning case: no held-out question's answer names objects of a test scene "
                             "(check scenes.products against split.test_products)")
     specs = plan_episodes(cases, annotations, params, seed)
-    alone = isolated_cases(annotations, params.isolated_poses, seed)
+    # the grasp benchmarks pick from the test scenes the robot works in (those of the cases' products)
+    worked = {spec.scene for spec in specs}
+    benched = [a for a in annotations if f"{a['scene']}.json" in worked]
+    alone = isolated_cases(benched, params.isolated_poses, seed)
     specs += [EpisodeSpec(case, annotation["scene"], "geometric", "ground_truth", "physical", 0, False, annotation)
               for case, annotation in alone]
-    cluttered = [] if params.clutter_picks == 0 else clutter_cases(annotations, params.clutter_picks, seed)
+    cluttered = [] if params.clutter_picks == 0 else clutter_cases(benched, params.clutter_picks, seed)
     specs += [EpisodeSpec(case, f"{annotation['scene']}.json", "chosen", "ground_truth", "physical", 0, False)
               for case, annotation in cluttered]
     use_detector = "detector" in params.perception

@@ -80,6 +80,20 @@ class Params(Section):
         check_ablations(self.align, self.comparison, info)
         return self
 
+    @model_validator(mode="after")
+    def _unseen_products(self) -> Params:
+        # the grasp cases are the QA test products' questions: the detector must know their parts
+        robot = sorted(set(self.scenes.unseen_products) & set(self.split.test_products))
+        if robot:
+            raise FieldError("scenes.unseen_products", f"must not hold split.test_products (the grasp loop's "
+                                                       f"products, which the detector must learn): {', '.join(robot)}")
+        listed = self.scenes.products
+        if listed is not None and not set(self.scenes.unseen_products) < set(listed):
+            raise FieldError("scenes.unseen_products", f"must be some, not all, of scenes.products "
+                                                       f"({', '.join(listed)}), got "
+                                                       f"{', '.join(self.scenes.unseen_products) or 'none'}")
+        return self
+
 
 def validate_params(data: Any, where: str, *, check_devices: bool = True) -> Params:
     """Raw params (a parsed params.yaml) validated, or a one-line :class:`ConfigError`

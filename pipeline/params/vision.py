@@ -32,6 +32,7 @@ class LightingParams(Section):
 
 class ScenesParams(Section):
     products: list[str] | None         # a scene holds one product's objects, filled up from its family (null: all)
+    unseen_products: list[str]         # of those, products no train/val/test scene shows: split ``unseen``
     scenes: Annotated[int, Field(ge=1)]            # settled scenes (split train/val/test by scene)
     views_per_scene: Annotated[int, Field(ge=1)]   # randomised camera + lights per settled scene
     objects_per_scene: Annotated[int, Field(ge=1, le=254)]   # 8-bit instance maps

@@ -213,6 +213,10 @@ def vision_section(r: ReportInputs) -> str:
     splits = [[name, s.get("mask_map50"), s.get("mask_map50_95"), s.get("small_mask_map50"), s.get("classes_scored"),
                s.get("yolo", {}).get("box_map50"), s.get("yolo", {}).get("mask_map50"),
                s.get("classifier_accuracy", "–")] for name, s in det.get("splits", {}).items()]
+    if det.get("unseen"):
+        u = det["unseen"]
+        splits.append(["unseen products", u["mask_map50"], "–", u["small_mask_map50"], u["classes_scored"], "–", "–",
+                       "–"])
     design = ("two-stage: class-agnostic YOLO11-seg masks, each named by the part classifier from its "
               "native-resolution RGB-D crop" if two_stage else "one-stage: YOLO11-seg names its masks")
     parts = ["## Scenes and detector",
@@ -232,6 +236,20 @@ def vision_section(r: ReportInputs) -> str:
     small = set(scored.get("small_classes", []))
     classes = [[name, "yes" if name in small else "", c.get("instances", "–"), c["mask_map50"], c["mask_map50_95"]]
                for name, c in sorted(scored.get("per_class", {}).items(), key=lambda kv: -kv[1]["mask_map50"])]
+    unseen = det.get("unseen")
+    products = [[name, p.get("views"), p.get("instances"), p.get("mask_map50"), p.get("small_mask_map50"),
+                 p.get("agnostic_mask_map50"), where]
+                for where, source in ((det["scored_split"], scored), ("unseen", unseen or {}))
+                for name, p in sorted(source.get("per_product", {}).items())]
+    if products:
+        parts += ["", "**Per product** (the scenes built for it; class-agnostic: every mask as one class `object`, "
+                  "are the objects found at all)"
+                  + (f". Unseen products ({', '.join(unseen['products'])}): no training scene shows them; their "
+                     f"objects of classes the detector knows are scored ({round(100 * unseen['known_share'])} % "
+                     f"of them), a known class's mask over an unknown part counts as a false alarm"
+                     if unseen else "") + ":", "",
+                  _table(["product", "images", "instances", "mask mAP50", "small-part mask mAP50",
+                          "class-agnostic mask mAP50", "split"], products)]
     if classes:
         parts += ["", f"**Per class** ({det['scored_split']} split, best first):", "",
                   _table(["class", "small", "instances", "mask mAP50", "mask mAP50-95"], classes)]

@@ -53,16 +53,23 @@ class Crops:
 def object_crop(image_bgr: np.ndarray, depth_mm: np.ndarray, mask: np.ndarray, size: int) -> tuple[np.ndarray, float]:
     """The (5, size, size) crop of the object under ``mask`` ((H, W) bool, not empty) and
     its scale; ``image_bgr`` (H, W, 3) uint8, ``depth_mm`` (H, W) distances in millimetres."""
-    ys, xs = np.nonzero(mask)
-    x0, x1, y0, y1 = xs.min(), xs.max() + 1, ys.min(), ys.max() + 1
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    x0, x1, y0, y1 = cols[0], cols[-1] + 1, rows[0], rows[-1] + 1
     side = max(max(x1 - x0, y1 - y0) * CROP_MARGIN + CROP_PAD_PX, CROP_MIN_PX)
     zoom = size / side
+    # only the window the warp samples (its side, 2 px more for the interpolation), cut at the frame
+    height, width = mask.shape
+    wx0, wy0 = max(int((x0 + x1 - side) / 2) - 2, 0), max(int((y0 + y1 - side) / 2) - 2, 0)
+    wx1, wy1 = min(int((x0 + x1 + side) / 2) + 3, width), min(int((y0 + y1 + side) / 2) + 3, height)
     # pixel centres: the window's centre maps to the crop's centre
-    warp = np.float32([[zoom, 0, size / 2 - (x0 + x1) / 2 * zoom], [0, zoom, size / 2 - (y0 + y1) / 2 * zoom]])
-    rgb = cv2.warpAffine(image_bgr, warp, (size, size), flags=cv2.INTER_AREA, borderValue=(0, 0, 0))
-    inside = cv2.warpAffine(mask.astype(np.float32), warp, (size, size), flags=cv2.INTER_LINEAR)
-    depth = depth_mm.astype(np.float32)
-    median = float(np.median(depth[mask]))
+    warp = np.float32([[zoom, 0, size / 2 - ((x0 + x1) / 2 - wx0) * zoom],
+                       [0, zoom, size / 2 - ((y0 + y1) / 2 - wy0) * zoom]])
+    window = mask[wy0:wy1, wx0:wx1]
+    rgb = cv2.warpAffine(np.ascontiguousarray(image_bgr[wy0:wy1, wx0:wx1]), warp, (size, size),
+                         flags=cv2.INTER_AREA, borderValue=(0, 0, 0))
+    inside = cv2.warpAffine(window.astype(np.float32), warp, (size, size), flags=cv2.INTER_LINEAR)
+    depth = depth_mm[wy0:wy1, wx0:wx1].astype(np.float32)
+    median = float(np.median(depth[window]))
     relief = cv2.warpAffine(depth, warp, (size, size), flags=cv2.INTER_LINEAR, borderValue=median)
     relief = np.clip((median - relief) / DEPTH_UNIT_MM, -3.0, 3.0)
     crop = np.concatenate([rgb.astype(np.float32) / 255.0, inside[..., None], relief[..., None]], axis=-1)
@@ -86,6 +93,7 @@ class LabelledView:
     depth_mm: np.ndarray
     names: list[str]
     masks: list[np.ndarray]
+    name: str = ""              # the view's file stem, ``scene_NNNN_vK``
 
 
 def split_views(dataset: Path, split: str, classes: list[str]) -> list[LabelledView]:
@@ -112,7 +120,7 @@ def split_views(dataset: Path, split: str, classes: list[str]) -> list[LabelledV
                 raise CropError(f"{label_path}:{number}: not a YOLO-seg label of the {len(classes)} classes "
                                 f"({line[:40]!r})") from None
             masks.append(mask)
-        views.append(LabelledView(image, depth, names, masks))
+        views.append(LabelledView(image, depth, names, masks, image_path.stem))
     return views
 
 

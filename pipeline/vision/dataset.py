@@ -5,6 +5,8 @@ Layout of the ``scenes`` stage's output directory (``data/scenes/``)::
     yolo/data.yaml                       ultralytics dataset file (class names = entity names)
     yolo/images/{train,val,test}/V.png   RGB views, 8-bit
     yolo/labels/{train,val,test}/V.txt   YOLO-seg polygons of the visible objects
+    yolo/{images,labels}/unseen/         the same for the unseen products' scenes (never trained on;
+                                         their label ids index the catalogue, not data.yaml)
     depth/V.png                          16-bit depth in mm along the optical axis
     instances/V.png                      8-bit: 0 = tray/floor, k + 1 = object k of the scene
     annotations/scene_NNNN.json          objects, poses, support relation, per-view visibility
@@ -25,43 +27,57 @@ import numpy as np
 from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass, product_family
 from pipeline.vision.labels import mask_polygon, yolo_line
+from pipeline.vision.layout import SPLITS, UNSEEN
 from pipeline.vision.scene import ScenePlan, StackedScene, Studio, View
 
-SPLITS = ("train", "val", "test")
 
-
-def plan_scenes(classes: list[ObjectClass], products: list[str], params: ScenesParams, seed: int) -> list[ScenePlan]:
+def plan_scenes(classes: list[ObjectClass], products: list[str], params: ScenesParams, seed: int,
+                unseen: tuple[str, ...] = ()) -> list[ScenePlan]:
     """``params.scenes`` plans, cycling over ``products``. A scene holds all of its
     product's objects (a random subset if more than ``objects_per_scene``), filled up with
-    other objects of the product's family, then with repeats of its own."""
+    other objects of the product's family, then with repeats of its own.
+
+    Splits are drawn within each product (seeded), so every product with enough scenes has
+    test and val scenes: ``round(n * test_fraction)`` of its ``n`` scenes go to test, as
+    many by ``val_fraction`` to val, the rest to train. The scenes of the ``unseen``
+    products all go to split :data:`UNSEEN`, and no other scene is filled up with an object
+    only they use: a detector trained on the other splits has never seen their own parts."""
     rng = np.random.default_rng([seed, 6])
-    n = params.scenes
-    n_test = int(round(n * params.test_fraction))
-    n_val = int(round(n * params.val_fraction))
-    order = rng.permutation(n)
-    split_of = {int(s): ("test" if k < n_test else "val" if k < n_test + n_val else "train")
-                for k, s in enumerate(order)}
+    by_product: dict[str, list[int]] = {}
+    for index in range(params.scenes):
+        by_product.setdefault(products[index % len(products)], []).append(index)
+    split_of = {}
+    for product, indices in by_product.items():
+        n_test = int(round(len(indices) * params.test_fraction))
+        n_val = int(round(len(indices) * params.val_fraction))
+        for k, index in enumerate(rng.permutation(indices)):
+            split_of[int(index)] = (UNSEEN if product in unseen else "test" if k < n_test
+                                    else "val" if k < n_test + n_val else "train")
+    theirs_only = {c.id for c in classes if c.products and set(c.products) <= set(unseen)}
     plans = []
-    for index in range(n):
+    for index in range(params.scenes):
         product = products[index % len(products)]
         family = product_family(product)
         own = [c.id for c in classes if product in c.products]
-        kin = [c.id for c in classes if c.id not in own and any(product_family(p) == family for p in c.products)]
+        kin = [c.id for c in classes if c.id not in own and c.id not in theirs_only
+               and any(product_family(p) == family for p in c.products)]
         picks = list(rng.permutation(own)[: params.objects_per_scene])
         room = params.objects_per_scene - len(picks)
         picks += list(rng.permutation(kin)[:room]) if kin else []
         while len(picks) < params.objects_per_scene:
             picks.append(int(rng.choice(own)))
         plans.append(ScenePlan(index, family, tuple(int(c) for c in picks),
-                               int(np.random.SeedSequence([seed, index]).generate_state(1)[0]), split_of[index]))
+                               int(np.random.SeedSequence([seed, index]).generate_state(1)[0]), split_of[index],
+                               product))
     return plans
 
 
 def head_classes(plans: list[ScenePlan], classes: list[ObjectClass]) -> list[ObjectClass]:
-    """The detector's classes: those the ``plans`` hold, in catalogue order. A head with
-    every catalogue class (165) would spend its classification loss on classes no image
-    shows; label ``k`` of the dataset is ``head_classes(...)[k]``."""
-    present = {c for plan in plans for c in plan.class_ids}
+    """The detector's classes: those the ``plans`` hold outside split :data:`UNSEEN`, in
+    catalogue order. A head with every catalogue class (165) would spend its classification
+    loss on classes no image shows; label ``k`` of the dataset is ``head_classes(...)[k]``
+    (the unseen split's labels index the catalogue instead: :func:`render_scene`)."""
+    present = {c for plan in plans if plan.split != UNSEEN for c in plan.class_ids}
     return [c for c in classes if c.id in present]
 
 
@@ -119,11 +135,12 @@ def _view_record(view: View, k: int, plan: ScenePlan, label_ids: dict[int, int],
 def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], objects_dir: Path,
                  params: ScenesParams, out: Path, label_ids: dict[int, int] | None = None) -> dict:
     """Build, settle and render one scene in ``studio`` into ``out`` (the stage's layout);
-    ``label_ids`` maps a catalogue class id to its YOLO label (default: the class id).
+    ``label_ids`` maps a catalogue class id to its YOLO label (default, and always in split
+    :data:`UNSEEN`: the class id).
 
     Writes ``annotations/<scene>.json``::
 
-        {"scene", "family", "split", "seed", "settle": {"seconds", "rested", "removed"},
+        {"scene", "family", "product", "split", "seed", "settle": {"seconds", "rested", "removed"},
          "objects": [{"object", "class_id", "name", "pose": [x, y, z, qw, qx, qy, qz] | null}],
          "on": [[i, j], ...],                  # object i lies on object j (contacts)
          "views": [{"image", "depth", "instances", "intrinsic", "extrinsic", "light",
@@ -141,14 +158,16 @@ def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], ob
     on = scene.support()
     t2 = time.perf_counter()
     view_rng = np.random.default_rng([plan.seed, 1])
-    label_ids = label_ids if label_ids is not None else {c.id: c.id for c in classes}
+    if label_ids is None or plan.split == UNSEEN:
+        label_ids = {c.id: c.id for c in classes}
     views = [_view_record(scene.render(view_rng), k, plan, label_ids, params, out)[0]
              for k in range(params.views_per_scene)]
     t3 = time.perf_counter()
     poses = scene.poses()
     scene.clear()
     annotation = {
-        "scene": plan.name, "family": plan.family, "split": plan.split, "seed": plan.seed, "settle": settle,
+        "scene": plan.name, "family": plan.family, "product": plan.product, "split": plan.split, "seed": plan.seed,
+        "settle": settle,
         "objects": [{"object": k, "class_id": c, "name": classes[c].name, "pose": pose}
                     for k, (c, pose) in enumerate(zip(plan.class_ids, poses, strict=True))],
         "on": [list(pair) for pair in on],
@@ -159,7 +178,7 @@ def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], ob
 
 
 def make_layout(out: Path) -> None:
-    for split in SPLITS:
+    for split in (*SPLITS, UNSEEN):
         (out / "yolo" / "images" / split).mkdir(parents=True, exist_ok=True)
         (out / "yolo" / "labels" / split).mkdir(parents=True, exist_ok=True)
     for sub in ("depth", "instances", "annotations"):

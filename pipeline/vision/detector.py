@@ -260,11 +260,24 @@ class Detector:
         """Detections in an (H, W, 3) uint8 BGR image, masks at the image's size, confidence
         ``conf`` or more. The two-stage design also needs the frame's (H, W) depth in
         millimetres, and reports a mask under up to ``top_classes`` classes."""
+        return self.detect_and_find(image_bgr, conf, depth_mm, top_classes)[0]
+
+    def find_objects(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
+        """The YOLO network's masks with its own confidence, each as one class ``object``
+        (two-stage: the first stage's objectness, before any naming): what a class-agnostic
+        score of the masks reads."""
+        return [Detection(0, "object", s, b, m) for _, s, b, m in
+                predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)]
+
+    def detect_and_find(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None,
+                        top_classes: int = TOP_CLASSES) -> tuple[list[Detection], list[Detection]]:
+        """:meth:`detect` and :meth:`find_objects` of one image from one pass of the YOLO network."""
         if self.classifier is not None and depth_mm is None:
             raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
         found = predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)
+        objects = [Detection(0, "object", s, b, m) for _, s, b, m in found]
         if self.classifier is None:
-            return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found]
+            return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found], objects
         from pipeline.vision.classifier import class_probabilities
         from pipeline.vision.crops import object_crop, stack_crops
 
@@ -276,7 +289,7 @@ class Detector:
             for c in np.argsort(-p)[:top_classes]:
                 if objectness * p[c] >= conf:
                     detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
-        return detections
+        return detections, objects
 
 
 def predicted_masks(model: Any, image_bgr: np.ndarray, imgsz: int, conf: float,

@@ -14,7 +14,7 @@ from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.vision import DetectorParams
 from pipeline.vision.catalogue import read_catalogue
 from pipeline.vision.classifier import classifier_accuracy, save_classifier, train_classifier
-from pipeline.vision.crops import joined, matched_crops, split_views, view_crops
+from pipeline.vision.crops import LabelledView, joined, matched_crops, split_views, view_crops
 from pipeline.vision.detector import (
     Detector,
     dataset_names,
@@ -26,6 +26,7 @@ from pipeline.vision.detector import (
     training_curve,
 )
 from pipeline.vision.enhance import enhance
+from pipeline.vision.layout import SPLITS, UNSEEN, view_products
 from pipeline.vision.mask_scoring import score_views
 from pipeline.vision.offline import offline_ultralytics
 
@@ -83,15 +84,17 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
 def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorParams, small: set[str],
                    run_dir: Path, plots: bool = False) -> dict:
     """The detector in ``detector_dir`` scored on ``split`` of the YOLO dataset ``data`` by
-    :func:`score_views` (native resolution, per class, small parts), with its YOLO
-    network's own ultralytics val under ``"yolo"`` and, two-stage, the classifier's accuracy
-    on the split's true crops. ``plots``: the confusion matrix goes to ``run_dir``'s sibling
+    :func:`score_views` (native resolution, per class, small parts), and per product the
+    split's scenes were built for (``per_product``), with its YOLO network's masks scored
+    class-agnostic (``agnostic_mask_map50``: are the objects found at all), its own
+    ultralytics val under ``"yolo"`` and, two-stage, the classifier's accuracy on the
+    split's true crops. ``plots``: the confusion matrix goes to ``run_dir``'s sibling
     ``confusion``, ultralytics' plots to ``val_<split>``."""
     classes = [name for _, name in sorted(dataset_names(data).items())]
     views = split_views(data.parent, split, classes)
     detector = Detector(detector_dir, device=params.device)
-    scores = score_views(views, lambda v: detector.detect(v.image_bgr, conf=SCORE_CONF, depth_mm=v.depth_mm),
-                         classes, small, run_dir.with_name("confusion") if plots else None)
+    scores = _scored(detector, views, classes, small, view_products(data.parent.parent),
+                     run_dir.with_name("confusion") if plots else None)
     two_stage = detector.classifier is not None
     best = run_dir / "weights" / "best.pt"
     scores["yolo"] = {k: v for k, v in evaluate_detector(best, data, params, split, run_dir.with_name(f"val_{split}"),
@@ -103,35 +106,100 @@ def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorP
     return scores
 
 
+def score_unseen(detector_dir: Path, data: Path, catalogue: list[str], params: DetectorParams,
+                 small: set[str]) -> dict | None:
+    """The detector on the unseen products' scenes (split :data:`UNSEEN`, labels indexing
+    the ``catalogue``'s names), None when there are none. Their objects of classes outside
+    the detector's head cannot be named: ``mask_map50`` scores the known classes' objects
+    (a known class's mask over an unknown part is a false alarm, as the robot would take it),
+    ``agnostic_mask_map50`` every object; ``known_share``: the share of the objects whose
+    class the head has."""
+    views = split_views(data.parent, UNSEEN, catalogue)
+    if not views:
+        return None
+    detector = Detector(detector_dir, device=params.device)
+    head = [detector.names[k] for k in sorted(detector.names)]
+    known = [_only(v, set(head)) for v in views]
+    scores = _scored(detector, known, head, small, view_products(data.parent.parent), None, agnostic_views=views)
+    instances = sum(len(v.names) for v in views)
+    scores["known_share"] = round(sum(len(v.names) for v in known) / instances, 4) if instances else None
+    return scores
+
+
+def _only(view: LabelledView, names: set[str]) -> LabelledView:
+    """``view`` with only its true masks of the classes in ``names``."""
+    kept = [(n, m) for n, m in zip(view.names, view.masks, strict=True) if n in names]
+    return LabelledView(view.image_bgr, view.depth_mm, [n for n, _ in kept], [m for _, m in kept], view.name)
+
+
+def _scored(detector: Detector, views: list[LabelledView], classes: list[str], small: set[str],
+            products: dict[str, str], confusion_dir: Path | None,
+            agnostic_views: list[LabelledView] | None = None) -> dict:
+    """:func:`score_views` of ``detector`` on ``views`` (each view detected once), with
+    ``per_product`` (``products``: view stem -> its scene's product) and the class-agnostic
+    ``agnostic_mask_map50`` of its masks on ``agnostic_views`` (default: ``views``)."""
+    found, objects = {}, {}
+    for v in agnostic_views or views:     # the same images (the agnostic views keep every true mask)
+        found[v.name], objects[v.name] = detector.detect_and_find(v.image_bgr, conf=SCORE_CONF, depth_mm=v.depth_mm)
+    scores = score_views(views, lambda v: found[v.name], classes, small, confusion_dir)
+    scores["agnostic_mask_map50"] = _agnostic(agnostic_views or views, objects)["mask_map50"]
+    scores["per_product"] = {}
+    for product in sorted({products[v.name] for v in views}):
+        mine = [v for v in views if products[v.name] == product]
+        figures = score_views(mine, lambda v: found[v.name], classes, small)
+        scores["per_product"][product] = {
+            **{k: figures[k] for k in ("mask_map50", "small_mask_map50", "views", "instances", "classes_scored")},
+            "agnostic_mask_map50": _agnostic([v for v in agnostic_views or views if products[v.name] == product],
+                                             objects)["mask_map50"]}
+    return scores
+
+
+def _agnostic(views: list[LabelledView], objects: dict[str, list]) -> dict:
+    """Class-agnostic mask AP: every true mask and every found object as class ``object``."""
+    plain = [LabelledView(v.image_bgr, v.depth_mm, ["object"] * len(v.names), v.masks, v.name) for v in views]
+    return score_views(plain, lambda v: objects[v.name], ["object"])
+
+
 @stage_flow("detector")
 def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed: int, run_dir: str,
                   out: str) -> DetectorResult:
     """Train (:func:`build_detector`) on the scenes' YOLO dataset, export to ``out``, score
-    the test split, or val without test scenes (:func:`score_detector`: per class, and over
-    the catalogue's parts smaller than ``params.small_part_mm``); its plots are left beside
+    the test split, or val without test scenes (:func:`score_detector`: per class, per
+    product, and over the catalogue's parts smaller than ``params.small_part_mm``), and the
+    unseen products' scenes apart (:func:`score_unseen`); its plots are left beside
     ``run_dir`` (:data:`PLOTS`). Val picks YOLO's best epoch and tracks the classifier."""
     logger = get_run_logger()
     data = Path(data_yaml)
     if not data.is_file():
         raise ConfigError(f"{data}: no YOLO dataset (run `dvc repro scenes`)")
-    images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in ("train", "val", "test")}
+    images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in (*SPLITS, UNSEEN)}
     if not images["train"] or not images["val"]:
         raise ConfigError(f"{data.parent}: the train and val splits need images, found {images}")
     logger.info("training %s on %d images (imgsz %d, %d epochs, %s, %s)", params.model, images["train"],
                 params.imgsz, params.epochs, params.device, params.design)
     built = build_detector(data, params, seed, Path(run_dir), Path(out), log=logger.info)
-    small = small_class_names(read_catalogue(objects_dir), params.small_part_mm)
+    catalogue = read_catalogue(objects_dir)
+    small = small_class_names(catalogue, params.small_part_mm)
     scored = "test" if images["test"] else "val"
     scores = {scored: score_detector(Path(out), data, scored, params, small, Path(run_dir), plots=True)}
     test = scores[scored]
+    unseen = score_unseen(Path(out), data, [c.name for c in catalogue], params, small)
     metrics = {
         "design": params.design, "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs,
         "device": params.device, "images": images, "train_seconds": built["train_seconds"], "init": built["init"],
         "mask_map50": test["mask_map50"], "mask_map50_95": test["mask_map50_95"],
         "small_part_mm": params.small_part_mm, "small_mask_map50": test["small_mask_map50"],
+        "agnostic_mask_map50": test["agnostic_mask_map50"],
         "yolo_mask_map50": test["yolo"]["mask_map50"], "yolo_box_map50": test["yolo"]["box_map50"],
+        "per_product": {p: {k: v[k] for k in ("mask_map50", "small_mask_map50", "agnostic_mask_map50")}
+                        for p, v in test["per_product"].items()},
         "scored_split": scored, "splits": scores,
     }
+    if unseen is not None:
+        metrics["unseen"] = {"products": sorted(unseen["per_product"]), "images": unseen["views"],
+                             **{k: unseen[k] for k in ("mask_map50", "small_mask_map50", "agnostic_mask_map50",
+                                                       "known_share", "instances", "classes_scored",
+                                                       "per_product")}}
     if "classifier" in built:
         metrics["classifier"] = {**built["classifier"], "test_accuracy": test["classifier_accuracy"]}
     return DetectorResult(metrics, training_curve(Path(run_dir)))

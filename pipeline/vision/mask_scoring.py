@@ -27,14 +27,42 @@ IOU_THRESHOLDS = np.linspace(0.5, 0.95, 10)
 
 
 def mask_iou(truth: list[np.ndarray], predicted: list[np.ndarray]) -> np.ndarray:
-    """(len(truth), len(predicted)) IoU of (H, W) bool masks."""
+    """(len(truth), len(predicted)) IoU of (H, W) bool masks. Only pairs whose bounding boxes
+    meet are intersected, over their common box (a view's few hundred detections overlap
+    a true mask's few neighbours); a mask given twice (one mask under several classes) is
+    measured once."""
+    out = np.zeros((len(truth), len(predicted)))
     if not truth or not predicted:
-        return np.zeros((len(truth), len(predicted)))
-    t = np.stack([m.reshape(-1) for m in truth]).astype(np.float32)       # (M, HW)
-    p = np.stack([m.reshape(-1) for m in predicted]).astype(np.float32)   # (N, HW)
-    inter = t @ p.T
-    union = t.sum(1)[:, None] + p.sum(1)[None, :] - inter
-    return inter / np.maximum(union, 1.0)
+        return out
+    unique: dict[int, int] = {}
+    for m in predicted:
+        unique.setdefault(id(m), len(unique))
+    masks = list({id(m): m for m in predicted}.values())
+    t_box, t_area = _boxes(truth)                 # (M, 4) y0, y1, x0, x1 (exclusive ends), (M,)
+    p_box, p_area = _boxes(masks)                 # (U, 4), (U,)
+    y0 = np.maximum(t_box[:, None, 0], p_box[None, :, 0])
+    y1 = np.minimum(t_box[:, None, 1], p_box[None, :, 1])
+    x0 = np.maximum(t_box[:, None, 2], p_box[None, :, 2])
+    x1 = np.minimum(t_box[:, None, 3], p_box[None, :, 3])
+    iou = np.zeros((len(truth), len(masks)))
+    for i, j in zip(*np.nonzero((y1 > y0) & (x1 > x0)), strict=True):
+        a, b, c, d = y0[i, j], y1[i, j], x0[i, j], x1[i, j]
+        inter = np.count_nonzero(truth[i][a:b, c:d] & masks[j][a:b, c:d])
+        iou[i, j] = inter / max(t_area[i] + p_area[j] - inter, 1)
+    return iou[:, [unique[id(m)] for m in predicted]]
+
+
+def _boxes(masks: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Each (H, W) bool mask's bounding box (y0, y1, x0, x1; ends exclusive; an empty mask
+    an empty box) and its area."""
+    boxes = np.zeros((len(masks), 4), np.int64)
+    areas = np.zeros(len(masks), np.int64)
+    for k, m in enumerate(masks):
+        rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+        if len(rows):
+            boxes[k] = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            areas[k] = np.count_nonzero(m)
+    return boxes, areas
 
 
 def score_views(views: list["LabelledView"], detect: Callable[[LabelledView], list], classes: list[str],
@@ -68,7 +96,8 @@ def score_views(views: list["LabelledView"], detect: Callable[[LabelledView], li
         _confuse(confusion.matrix, iou, true_classes, pred_classes, confidences[-1], len(classes))
     true_all = np.concatenate(truth) if truth else np.zeros(0, np.int64)
     if not len(true_all):
-        return {"mask_map50": None, "mask_map50_95": None, "small_mask_map50": None, "per_class": {}, "views": 0}
+        return {"mask_map50": None, "mask_map50_95": None, "small_mask_map50": None, "small_classes": [],
+                "classes_scored": 0, "views": len(views), "instances": 0, "per_class": {}}
     results = ap_per_class(np.concatenate(correct), np.concatenate(confidences), np.concatenate(predicted), true_all)
     ap, present = results[5], results[6]   # (classes present, 10), their indices
     per_class = {classes[int(c)]: {"mask_map50": round(float(ap[k, 0]), 4),

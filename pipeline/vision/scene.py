@@ -43,14 +43,16 @@ from pipeline.vision.world import (
 
 @dataclass(frozen=True)
 class ScenePlan:
-    """What one scene holds: ``class_ids`` of its objects (repeats allowed), drawn from
-    ``family``; ``seed`` drives every random choice of the scene; ``split`` its YOLO split."""
+    """What one scene holds: ``class_ids`` of its objects (repeats allowed), those of
+    ``product`` filled up from its ``family``; ``seed`` drives every random choice of the
+    scene; ``split`` its dataset split."""
 
     index: int
     family: str
     class_ids: tuple[int, ...]
     seed: int
     split: str
+    product: str = ""
 
     @property
     def name(self) -> str:

@@ -24,8 +24,9 @@ from pipeline.params.parallel import ParallelParams
 from pipeline.params.vision import ScenesParams
 from pipeline.progress import Progress
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
-from pipeline.vision.dataset import SPLITS, data_yaml, head_classes, make_layout, plan_scenes, render_scene
+from pipeline.vision.dataset import data_yaml, head_classes, make_layout, plan_scenes, render_scene
 from pipeline.vision.enhance import enhance
+from pipeline.vision.layout import SPLITS, UNSEEN
 from pipeline.vision.scene import ScenePlan, Studio
 from pipeline.vision.vulkan import ensure_vulkan
 
@@ -61,15 +62,18 @@ class ScenesResult:
     plans: list[ScenePlan]
 
 
-def _products(classes: list[ObjectClass], wanted: list[str] | None) -> list[str]:
+def _products(classes: list[ObjectClass], wanted: list[str] | None, unseen: list[str]) -> list[str]:
+    """The products the scenes cycle over (``wanted``, None: every product with graspable
+    objects), each of ``wanted`` and ``unseen`` checked against the catalogue."""
     known = sorted({p for c in classes for p in c.products})
-    if wanted is None:
-        return known
-    unknown = [p for p in wanted if p not in known]
-    if unknown or not wanted:
-        raise ConfigError(f"params: scenes.products: {unknown or 'empty list'} not products with graspable "
-                          f"objects; known: {', '.join(known)}")
-    return wanted
+    for key, names in (("products", wanted), ("unseen_products", unseen)):
+        unknown = [p for p in names or () if p not in known]
+        if unknown or names == [] and key == "products":
+            raise ConfigError(f"params: scenes.{key}: {unknown or 'empty list'} not products with graspable "
+                              f"objects; known: {', '.join(known)}")
+    if wanted is None and set(unseen) >= set(known):
+        raise ConfigError("params: scenes.unseen_products: every product is unseen, no scene would train the detector")
+    return known if wanted is None else wanted
 
 
 def _throughput(timings: list[dict], views: int) -> dict:
@@ -95,7 +99,8 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, par
     start = time.perf_counter()
     icd = ensure_vulkan()
     classes = read_catalogue(objects_dir)
-    plans = plan_scenes(classes, _products(classes, params.products), params, seed)
+    plans = plan_scenes(classes, _products(classes, params.products, params.unseen_products), params, seed,
+                        tuple(params.unseen_products))
     make_layout(Path(out))
     head = head_classes(plans, classes)
     (Path(out) / "yolo" / "data.yaml").write_text(data_yaml(head), encoding="utf-8")
@@ -132,8 +137,12 @@ def summarise(out: Path, plans: list[ScenePlan], classes: list[ObjectClass], par
     present = {a["objects"][k]["class_id"] for a in annotations for k in range(len(a["objects"]))}
     return {
         "scenes": len(plans), "images": images,
-        "images_by_split": {s: sum(len(a["views"]) for a in annotations if a["split"] == s) for s in SPLITS},
+        "images_by_split": {s: sum(len(a["views"]) for a in annotations if a["split"] == s) for s in (*SPLITS, UNSEEN)},
+        "products": len({a["product"] for a in annotations}),
+        "unseen_products": sorted({a["product"] for a in annotations if a["split"] == UNSEEN}),
         "classes_in_catalogue": len(classes), "classes_in_scenes": len(present),
+        "classes_seen_in_training": len({o["class_id"] for a in annotations if a["split"] == "train"
+                                         for o in a["objects"]}),
         "labelled_objects": labels, "labels_per_image": round(labels / images, 2),
         "support_pairs_per_scene": round(float(np.mean(on_pairs)), 2),
         "share_lying_on_another": round(float(np.mean(lying_on)), 3),

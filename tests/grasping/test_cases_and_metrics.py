@@ -77,7 +77,7 @@ def test_runs_prefer_the_scenes_where_the_target_is_most_buried():
     runs = scenes_for_case(case, SCENES, CASES, seed=0)
     assert [s["scene"] for s in runs] == ["scene_0002", "scene_0001"]   # 2 objects on the body, then 1
     three = scenes_for_case(case, SCENES, CASES.model_copy(update={"single": 1, "multi": 1, "runs": 3}), seed=0)
-    assert [s["scene"] for s in three] == ["scene_0002", "scene_0001", "scene_0002"]
+    assert [s["scene"] for s in three] == ["scene_0002", "scene_0001"]     # each scene once: a rerun repeats it
 
 
 def test_read_predictions_names_the_file_and_record(tmp_path):

@@ -24,6 +24,13 @@ from tests.params.conftest import error_of
     (lambda d: d["scenes"].update(support_normal_deg=90), "scenes.support_normal_deg: must be in (0, 90), got 90"),
     (lambda d: d["scenes"].update(products=["HTRV16M_B0A", 7]), "scenes.products[1]: must be a string, got 7"),
     (lambda d: d["scenes"].update(physics_hz=30), "scenes.physics_hz: must be >= 60, got 30"),
+    (lambda d: d["scenes"].update(unseen_products=["CR06A", "HTRV16M_B0A"]),
+     "scenes.unseen_products: must not hold split.test_products (the grasp loop's products, which the detector "
+     "must learn): HTRV16M_B0A"),
+    (lambda d: d["scenes"].update(products=["CR06A"], unseen_products=["CR06A"]),
+     "scenes.unseen_products: must be some, not all, of scenes.products (CR06A), got CR06A"),
+    (lambda d: d["scenes"].update(products=["CR06A"], unseen_products=["PRV10M"]),
+     "scenes.unseen_products: must be some, not all, of scenes.products (CR06A), got PRV10M"),
     (lambda d: d["detector"].update(imgsz=300), "detector.imgsz: must be a multiple of 32, got 300"),
     (lambda d: d["detector"].update(imgsz=0), "detector.imgsz: must be >= 32, got 0"),
     (lambda d: d["detector"].update(model="yolo11n-seg.pt"),

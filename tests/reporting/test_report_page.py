@@ -56,7 +56,15 @@ def write_reports(root: Path) -> Path:
                                                   "Steel_Ball": {"mask_map50": 0.02, "mask_map50_95": 0.01,
                                                                  "instances": 5},
                                                   "Valve_Body": {"mask_map50": 0.8, "mask_map50_95": 0.6,
-                                                                 "instances": 7}}}},
+                                                                 "instances": 7}},
+                                              "per_product": {"HTRV16M_B0A": {
+                                                  "mask_map50": 0.1, "small_mask_map50": 0.02, "views": 2,
+                                                  "instances": 12, "agnostic_mask_map50": 0.3}}}},
+                          "unseen": {"products": ["CR06A"], "mask_map50": 0.05, "small_mask_map50": None,
+                                     "classes_scored": 3, "known_share": 0.75,
+                                     "per_product": {"CR06A": {"mask_map50": 0.05, "small_mask_map50": None,
+                                                               "views": 1, "instances": 4,
+                                                               "agnostic_mask_map50": 0.2}}},
                           "small_part_mm": 20},
         "grasp_metrics.json": {"robot": "panda", "sim_backend": "physx_cpu", "runs_per_case": 1, "seconds": 30.0,
                                "cases": [{"id": "c1"}],
@@ -132,6 +140,9 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     assert "Detector two-stage: class-agnostic YOLO11-seg masks" in text
     assert text.index("| Valve_Body |  | 7 | 0.8 | 0.6 |") < text.index("| Steel_Ball | yes | 5 | 0.02 | 0.01 |")
     assert "detector/confusion_matrix.png" in text
+    assert "| HTRV16M_B0A | 2 | 12 | 0.1 | 0.02 | 0.3 | test |" in text                 # per product
+    assert "| CR06A | 1 | 4 | 0.05 | – | 0.2 | unseen |" in text and "(75 % of them)" in text
+    assert "| unseen products | 0.05 | – | – | 3 | – | – | – |" in text
 
 
 def test_default_profile_says_so(tmp_path):

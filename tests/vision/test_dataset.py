@@ -10,7 +10,8 @@ from pipeline.params import ScenesParams, load_params
 from pipeline.vision import vulkan
 from pipeline.vision.catalogue import product_family, read_catalogue
 from pipeline.vision.dataset import data_yaml, head_classes, plan_scenes
-from pipeline.vision.scene_flow import _throughput
+from pipeline.vision.layout import UNSEEN
+from pipeline.vision.scene_flow import _products, _throughput
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +23,10 @@ def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
     classes = read_catalogue(objects_dir)
     p = params.model_copy(update={"scenes": 20, "val_fraction": 0.15, "test_fraction": 0.15, "objects_per_scene": 22})
     plans = plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=0)
-    assert [pl.split for pl in plans].count("test") == 3 and [pl.split for pl in plans].count("val") == 3
-    assert [pl.family for pl in plans[:2]] == ["CV", "HTRV"]          # products in turn
+    for product in ("CV01S", "HTRV16M_B0A"):                          # 10 scenes each: 2 test, 2 val, 6 train
+        splits = [pl.split for pl in plans if pl.product == product]
+        assert (splits.count("test"), splits.count("val"), splits.count("train")) == (2, 2, 6)
+    assert [(pl.product, pl.family) for pl in plans[:2]] == [("CV01S", "CV"), ("HTRV16M_B0A", "HTRV")]   # in turn
     for plan in plans:
         assert len(plan.class_ids) == 22
         assert all(any(product_family(x) == plan.family for x in classes[c].products) for c in plan.class_ids)
@@ -41,6 +44,28 @@ def test_the_detectors_head_has_the_classes_the_scenes_hold(params, objects_dir)
     assert [c.id for c in head] == sorted(c.id for c in head) and len(head) < len(classes)
     names = yaml.safe_load(data_yaml(head))["names"]
     assert names == {k: c.name for k, c in enumerate(head)}
+
+
+def test_the_unseen_products_scenes_are_a_split_of_their_own_and_their_parts_nowhere_else(params, objects_dir):
+    classes = read_catalogue(objects_dir)
+    p = params.model_copy(update={"scenes": 12, "objects_per_scene": 22})
+    plans = plan_scenes(classes, ["CR06A", "CR08A", "CR10B"], p, seed=0, unseen=("CR06A",))
+    assert {pl.split for pl in plans if pl.product == "CR06A"} == {UNSEEN}
+    assert UNSEEN not in {pl.split for pl in plans if pl.product != "CR06A"}
+    only_theirs = {c.id for c in classes if c.products == ("CR06A",)}
+    assert only_theirs and only_theirs <= {c for pl in plans if pl.split == UNSEEN for c in pl.class_ids}
+    assert not only_theirs & {c for pl in plans if pl.split != UNSEEN for c in pl.class_ids}
+    head = {c.id for c in head_classes(plans, classes)}             # the detector learns none of them
+    assert head == {c for pl in plans if pl.split != UNSEEN for c in pl.class_ids} and not only_theirs & head
+
+
+def test_unknown_or_all_unseen_products_are_refused(objects_dir):
+    classes = read_catalogue(objects_dir)
+    with pytest.raises(ConfigError, match=r"scenes.unseen_products: \['XX01'\] not products"):
+        _products(classes, None, ["XX01"])
+    with pytest.raises(ConfigError, match="every product is unseen"):
+        _products(classes, None, sorted({p for c in classes for p in c.products}))
+    assert _products(classes, ["CR06A", "CR08A"], ["CR06A"]) == ["CR06A", "CR08A"]
 
 
 def test_split_fractions_that_leave_no_training_scene_are_refused(params):

@@ -30,29 +30,38 @@ SIZE = 96
 
 def _synthetic_dataset(root, images_per_split: int = 6):
     """Discs (class 0) and squares (class 1) on noise, labelled from their masks; their
-    depth images (mm, the shapes 20 mm nearer than the floor) in ``root/../depth``, as the
-    scenes stage lays them out."""
+    depth images (mm, the shapes 20 mm nearer than the floor) in ``root/../depth`` and a
+    one-view annotation each (products PA and PB in turn) in ``root/../annotations``, as the
+    scenes stage lays them out; and an ``unseen`` split of product PC whose images also show
+    a triangle (label 2: the unseen split's labels index the catalogue Disc, Square, Triangle)."""
     rng = np.random.default_rng(0)
-    (root.parent / "depth").mkdir(parents=True, exist_ok=True)
-    for split in ("train", "val", "test"):
+    for sub in ("depth", "annotations"):
+        (root.parent / sub).mkdir(parents=True, exist_ok=True)
+    for split in ("train", "val", "test", "unseen"):
         (root / "images" / split).mkdir(parents=True)
         (root / "labels" / split).mkdir(parents=True)
         for k in range(images_per_split):
+            name = f"{split}_{k}"
             image = rng.integers(0, 60, size=(SIZE, SIZE, 3), dtype=np.uint8)
             lines = []
-            for class_id in (0, 1):
+            for class_id in (0, 1, 2) if split == "unseen" else (0, 1):
                 mask = np.zeros((SIZE, SIZE), np.uint8)
                 x, y = (int(v) for v in rng.integers(20, SIZE - 20, size=2))
                 if class_id == 0:
                     cv2.circle(mask, (x, y), 12, 1, -1)
-                else:
+                elif class_id == 1:
                     cv2.rectangle(mask, (x - 10, y - 10), (x + 10, y + 10), 1, -1)
-                image[mask.astype(bool)] = (40, 200, 220) if class_id == 0 else (220, 80, 40)
+                else:
+                    cv2.fillPoly(mask, [np.array([[x, y - 12], [x - 12, y + 10], [x + 12, y + 10]])], 1)
+                image[mask.astype(bool)] = ((40, 200, 220), (220, 80, 40), (90, 220, 90))[class_id]
                 lines.append(yolo_line(class_id, mask_polygon(mask.astype(bool)), SIZE, SIZE))
-            cv2.imwrite(str(root / "images" / split / f"im{k}.png"), image)
+            cv2.imwrite(str(root / "images" / split / f"{name}.png"), image)
             near = sum(polygon_mask(line, SIZE, SIZE)[1] for line in lines).astype(bool)
-            cv2.imwrite(str(root.parent / "depth" / f"im{k}.png"), np.where(near, 380, 400).astype(np.uint16))
-            (root / "labels" / split / f"im{k}.txt").write_text("\n".join(lines) + "\n")
+            cv2.imwrite(str(root.parent / "depth" / f"{name}.png"), np.where(near, 380, 400).astype(np.uint16))
+            (root / "labels" / split / f"{name}.txt").write_text("\n".join(lines) + "\n")
+            product = "PC" if split == "unseen" else ("PA", "PB")[k % 2]
+            (root.parent / "annotations" / f"{name}.json").write_text(json.dumps(
+                {"product": product, "views": [{"image": f"yolo/images/{split}/{name}.png"}]}))
     data = root / "data.yaml"
     data.write_text('train: images/train\nval: images/val\ntest: images/test\nnames:\n  0: "Disc"\n  1: "Square"\n')
     return data
@@ -118,7 +127,7 @@ def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_netw
     export_detector(run / "weights" / "best.pt", params, data, out)
     detector = Detector(out)
     assert detector.names == {0: "Disc", 1: "Square"}
-    detections = detector.detect(cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "im0.png")), conf=0.0)
+    detections = detector.detect(cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "test_0.png")), conf=0.0)
     for d in detections:                             # an untrained net may find nothing; shapes must hold
         assert d.mask.shape == (SIZE, SIZE) and d.name in ("Disc", "Square")
     assert result["epochs"] == 1
@@ -130,7 +139,7 @@ def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_netw
 @pytest.mark.sim   # YOLO training and prediction
 def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_path, no_network, monkeypatch):
     from pipeline.vision.detector import DetectorError
-    from pipeline.vision.detector_flow import build_detector, score_detector
+    from pipeline.vision.detector_flow import build_detector, score_detector, score_unseen
 
     monkeypatch.chdir(tmp_path)
     data = _synthetic_dataset(tmp_path / "dataset")
@@ -141,8 +150,8 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     assert built["classifier"]["train_crops"] >= 12 and built["classifier"]["val_crops"] == 12   # + matched masks
     detector = Detector(out)
     assert detector.design == "two_stage" and detector.names == {0: "Disc", 1: "Square"}
-    image = cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "im0.png"))
-    depth = cv2.imread(str(tmp_path / "depth" / "im0.png"), cv2.IMREAD_UNCHANGED)
+    image = cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "test_0.png"))
+    depth = cv2.imread(str(tmp_path / "depth" / "test_0.png"), cv2.IMREAD_UNCHANGED)
     for d in detector.detect(image, conf=0.0, depth_mm=depth):   # an untrained YOLO may find nothing
         assert d.mask.shape == (SIZE, SIZE) and d.name in ("Disc", "Square") and 0.0 <= d.confidence <= 1.0
     with pytest.raises(DetectorError, match="pass the frame's depth"):
@@ -150,6 +159,12 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     scores = score_detector(out, data, "test", params, small={"Disc"}, run_dir=run)
     assert 0.0 <= scores["classifier_accuracy"] <= 1.0 and scores["yolo"]["classes_scored"] <= 1
     assert 0.0 <= scores["mask_map50"] <= 1.0 and set(scores["per_class"]) <= {"Disc", "Square"}
+    assert set(scores["per_product"]) == {"PA", "PB"} and scores["per_product"]["PA"]["views"] == 3
+    assert 0.0 <= scores["agnostic_mask_map50"] <= 1.0
+    unseen = score_unseen(out, data, ["Disc", "Square", "Triangle"], params, small={"Disc"})
+    assert unseen["views"] == 6 and unseen["known_share"] == pytest.approx(2 / 3)   # the triangles: not in the head
+    assert unseen["instances"] == 12 and set(unseen["per_product"]) == {"PC"}
+    assert 0.0 <= unseen["agnostic_mask_map50"] <= 1.0
     meta = json.loads((out / "classifier.json").read_text())
     (out / "classifier.json").write_text(json.dumps({**meta, "classes": ["Square", "Disc"]}))
     with pytest.raises(DetectorError, match="classifier's classes differ"):

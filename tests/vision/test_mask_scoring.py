@@ -33,6 +33,25 @@ def test_mask_iou_of_boxes():
     assert iou[0, 0] == pytest.approx(0.5) and iou[1, 1] == pytest.approx(1.0) and iou[0, 1] == 0.0
 
 
+def test_mask_iou_equals_the_dense_computation_on_random_masks():
+    rng = np.random.default_rng(0)
+
+    def blob():
+        m = np.zeros((48, 64), bool)
+        y, x = rng.integers(0, 48), rng.integers(0, 64)
+        m[y:y + rng.integers(1, 20), x:x + rng.integers(1, 20)] = True
+        return m & (rng.random((48, 64)) < 0.8)
+
+    truth = [blob() for _ in range(6)] + [np.zeros((48, 64), bool)]
+    shared = blob()
+    predicted = [blob() for _ in range(10)] + [shared, shared, np.zeros((48, 64), bool)]   # one mask, two classes
+    t = np.stack(truth).reshape(len(truth), -1).astype(float)
+    p = np.stack(predicted).reshape(len(predicted), -1).astype(float)
+    inter = t @ p.T
+    dense = inter / np.maximum(t.sum(1)[:, None] + p.sum(1)[None, :] - inter, 1)
+    assert np.allclose(mask_iou(truth, predicted), dense)
+
+
 def test_perfect_detections_score_one_and_a_miss_scores_its_class_zero():
     perfect = score_views([VIEW], lambda v: [Found("Ball", 0.9, A), Found("Nut", 0.8, B)], ["Ball", "Nut"])
     assert perfect["mask_map50"] == pytest.approx(1.0, abs=0.01) and perfect["classes_scored"] == 2
