@@ -327,6 +327,9 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   detector_conf: 0.25        # detections below this confidence are ignored ...
   target_conf: 0.05          # ... except the target's most confident one down to this, when none reaches it
                              # (target-aware perception; null: off)
+  product_prior: true        # the detector may name a mask only as a class of the case's product family (the robot
+                             # knows what it assembles, and its bin holds that family's parts): reports/detector.json
+                             # product_prior_mask_map50 is the detector's figure so
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
   isolated_poses: 2          # the grasp benchmark beside the episodes: every class of the test scenes the planning

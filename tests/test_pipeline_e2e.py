@@ -321,6 +321,7 @@ def check_vision(root: Path) -> None:
     assert len(names) < scenes["classes_in_scenes"] < scenes["classes_in_catalogue"]    # the head: none only CR06A's
     assert list(detector["per_product"]) == ["HTRV16M_B0A"] and detector["unseen"]["products"] == ["CR06A"]
     assert 0.0 <= detector["unseen"]["known_share"] < 1.0 and "agnostic_mask_map50" in detector["unseen"]
+    assert "product_prior_mask_map50" in detector and "product_prior" in detector["unseen"]
     assert png(root / "reports" / "detector" / "confusion_matrix.png")
     assert (root / "reports" / "detector" / "test_predictions.jpg").read_bytes()[:2] == b"\xff\xd8"   # a JPEG
 

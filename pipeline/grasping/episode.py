@@ -32,6 +32,7 @@ from pipeline.grasping.perception import Observation, Percept, detector_percepts
 from pipeline.grasping.planners import Planner, PlanningState
 from pipeline.grasping.task import CAMERA
 from pipeline.params.grasp import GraspParams
+from pipeline.vision.catalogue import family_classes
 
 MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is about 95 pixels)
 REACH_CHECKS = 6        # best grasp candidates of each family tested for a collision-free arm pose
@@ -165,6 +166,7 @@ class EpisodeRunner:
         self.params = params
         self.detector = detector
         self.executor: Executor | None = None   # per episode: a reset rebuilds the robot
+        self.prior: set[str] | None = None      # per episode: the classes the detector may name (product prior)
 
     def _settle(self, seconds: float) -> None:
         qpos = self.base.agent.robot.get_qpos()[0, :7].cpu().numpy()
@@ -174,7 +176,7 @@ class EpisodeRunner:
     def _percepts(self, observation: Observation, perception: str, target: str) -> list[Percept]:
         if perception == "detector":
             return detector_percepts(observation, self.detector, self.params.detector_conf, MIN_PIXELS, target,
-                                     self.params.target_conf)
+                                     self.params.target_conf, self.prior)
         return ground_truth_percepts(observation, self.base.names, MIN_PIXELS)
 
     def _tidy(self) -> None:
@@ -188,6 +190,7 @@ class EpisodeRunner:
         """One episode of ``case`` in the scene ``annotation`` (see the module docstring);
         ``executor`` teleport removes each chosen object without a grasp."""
         torch.manual_seed(0)
+        self.prior = family_classes(self.base.config.classes, case.product) if self.params.product_prior else None
         self.env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
         self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m, self.params.gripper)
         self._settle(self.params.settle_s)

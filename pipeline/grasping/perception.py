@@ -11,6 +11,7 @@ with most pixels in it, or None): the planner never reads it, the scoring does.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,17 +84,19 @@ def ground_truth_percepts(observation: Observation, names: list[str], min_pixels
 
 
 def detector_percepts(observation: Observation, detector, conf: float, min_pixels: int, target: str | None = None,
-                      target_conf: float | None = None) -> list[Percept]:
+                      target_conf: float | None = None, classes: Collection[str] | None = None) -> list[Percept]:
     """The detector's masks (``detector`` is a :class:`pipeline.vision.detector.Detector`)
     at confidence ``conf`` or more, most confident first; a mask mostly inside a more
-    confident one is dropped (the same object seen twice).
+    confident one is dropped (the same object seen twice). ``classes``: the only names the
+    detector may give (the product prior; None: any of its classes).
 
     Target-aware (``target`` and ``target_conf`` given): when no kept mask is of the
     ``target`` class, its most confident mask down to ``target_conf`` is kept too, and
     replaces the kept masks it mostly covers (the same object, taken for another class)."""
     floor = conf if target is None or target_conf is None else min(conf, target_conf)
     detections = sorted(detector.detect(observation.rgb[..., ::-1].copy(), conf=floor,
-                                        depth_mm=observation.depth_m * 1000.0), key=lambda d: -d.confidence)
+                                        depth_mm=observation.depth_m * 1000.0, classes=classes),
+                        key=lambda d: -d.confidence)
     kept = []
     for d in detections:
         area = int(d.mask.sum())

@@ -81,6 +81,7 @@ class GraspParams(Section):
                                        # the chosen object is removed without a grasp (planning apart from grasping)
     detector_conf: Annotated[float, Field(gt=0, lt=1)]   # detections below this confidence are ignored ...
     target_conf: Annotated[float, Field(gt=0, lt=1)] | None   # ... but the target's best one down to this (null: off)
+    product_prior: bool               # the detector names masks among the case's product family's classes only
     max_grasps_per_target: Annotated[int, Field(ge=1)]   # grasps a target may take before it is not reached
     max_attempts_per_object: Annotated[int, Field(ge=1)]  # failed picks at one spot before giving it up
     isolated_poses: Annotated[int, Field(ge=0)]   # the isolated-grasp benchmark: rest poses a class alone (0: off)

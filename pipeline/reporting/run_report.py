@@ -232,6 +232,10 @@ def vision_section(r: ReportInputs) -> str:
              f"{' (one class: any object)' if two_stage else ''}.",
              "", _table(["split", "mask mAP50", "mask mAP50-95", "small-part mask mAP50", "classes", "YOLO box mAP50",
                          "YOLO mask mAP50", "classifier accuracy (true masks)"], splits)]
+    if det.get("product_prior_mask_map50") is not None:
+        parts += ["", f"With the product prior (a mask named only as a class of its scene's product family, what "
+                      f"the grasp loop does with `grasp.product_prior`): mask mAP50 {det['product_prior_mask_map50']}, "
+                      f"small parts {det.get('product_prior_small_mask_map50')}."]
     scored = det.get("splits", {}).get(det["scored_split"], {})
     small = set(scored.get("small_classes", []))
     classes = [[name, "yes" if name in small else "", c.get("instances", "–"), c["mask_map50"], c["mask_map50_95"]]

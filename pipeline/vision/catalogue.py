@@ -52,6 +52,13 @@ def product_family(product: str) -> str:
     return match.group(0).upper() if match else product
 
 
+def family_classes(classes: list[ObjectClass] | tuple[ObjectClass, ...], product: str) -> set[str]:
+    """The names of the classes some product of ``product``'s family uses: what a scene
+    built for ``product`` can hold (its own objects, filled up from its family's)."""
+    family = product_family(product)
+    return {c.name for c in classes if any(product_family(p) == family for p in c.products)}
+
+
 def graspable_objects(graphs: list[KnowledgeGraph]) -> dict[str, tuple[str, tuple[str, ...]]]:
     """name -> (kind, products using it) for every entity typed ``graspable`` in ``graphs``."""
     found: dict[str, tuple[str, set[str]]] = {}

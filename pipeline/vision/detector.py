@@ -14,7 +14,7 @@ import csv
 import json
 import shutil
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -256,40 +256,56 @@ class Detector:
                 raise DetectorError(f"{directory}: the part classifier's classes differ from {META_FILE}'s names")
 
     def detect(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None,
-               top_classes: int = TOP_CLASSES) -> list[Detection]:
+               top_classes: int = TOP_CLASSES, classes: Collection[str] | None = None) -> list[Detection]:
         """Detections in an (H, W, 3) uint8 BGR image, masks at the image's size, confidence
         ``conf`` or more. The two-stage design also needs the frame's (H, W) depth in
-        millimetres, and reports a mask under up to ``top_classes`` classes."""
-        return self.detect_and_find(image_bgr, conf, depth_mm, top_classes)[0]
+        millimetres, and reports a mask under up to ``top_classes`` classes. ``classes``:
+        only these may be reported (the classifier's probabilities renormalised over them;
+        a one-stage detector's other detections dropped), e.g. the classes of the product
+        family the robot assembles (:func:`pipeline.vision.catalogue.family_classes`)."""
+        return self.name(self.find(image_bgr, conf), image_bgr, depth_mm, conf, top_classes, classes)
 
-    def find_objects(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
-        """The YOLO network's masks with its own confidence, each as one class ``object``
-        (two-stage: the first stage's objectness, before any naming): what a class-agnostic
-        score of the masks reads."""
-        return [Detection(0, "object", s, b, m) for _, s, b, m in
-                predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)]
+    def find(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[tuple[int, float, tuple, np.ndarray]]:
+        """The YOLO network's ``(class id, confidence, box, mask)`` (:func:`predicted_masks`;
+        two-stage: class 0, the confidence its objectness), for :meth:`name`."""
+        return predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)
 
-    def detect_and_find(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None,
-                        top_classes: int = TOP_CLASSES) -> tuple[list[Detection], list[Detection]]:
-        """:meth:`detect` and :meth:`find_objects` of one image from one pass of the YOLO network."""
-        if self.classifier is not None and depth_mm is None:
-            raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
-        found = predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)
-        objects = [Detection(0, "object", s, b, m) for _, s, b, m in found]
+    def name(self, found: list[tuple[int, float, tuple, np.ndarray]], image_bgr: np.ndarray,
+             depth_mm: np.ndarray | None = None, conf: float = 0.25, top_classes: int = TOP_CLASSES,
+             classes: Collection[str] | None = None) -> list[Detection]:
+        """:meth:`find`'s masks of ``image_bgr`` as :meth:`detect` reports them."""
+        allowed = None if classes is None else np.array([self.names[k] in classes for k in sorted(self.names)])
         if self.classifier is None:
-            return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found], objects
+            return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found
+                    if s >= conf and (allowed is None or allowed[c])]
+        if depth_mm is None:
+            raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
         from pipeline.vision.classifier import class_probabilities
         from pipeline.vision.crops import object_crop, stack_crops
 
         crops = stack_crops([object_crop(image_bgr, depth_mm, m, self.crop_px) for _, _, _, m in found],
                             [-1] * len(found), self.crop_px)
         probabilities = class_probabilities(self.classifier, crops)   # (N, classes)
+        if allowed is not None:
+            probabilities = probabilities * allowed[None, :]
+            probabilities = probabilities / np.maximum(probabilities.sum(axis=1, keepdims=True), 1e-12)
         detections = []
         for (_, objectness, box, mask), p in zip(found, probabilities, strict=True):
             for c in np.argsort(-p)[:top_classes]:
                 if objectness * p[c] >= conf:
                     detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
-        return detections, objects
+        return detections
+
+    def find_objects(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
+        """The YOLO network's masks with its own confidence, each as one class ``object``
+        (two-stage: the first stage's objectness, before any naming): what a class-agnostic
+        score of the masks reads."""
+        return objects_of(self.find(image_bgr, conf))
+
+
+def objects_of(found: list[tuple[int, float, tuple, np.ndarray]]) -> list[Detection]:
+    """:meth:`Detector.find`'s masks, each as one class ``object``."""
+    return [Detection(0, "object", s, b, m) for _, s, b, m in found]
 
 
 def predicted_masks(model: Any, image_bgr: np.ndarray, imgsz: int, conf: float,

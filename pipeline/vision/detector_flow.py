@@ -12,7 +12,7 @@ import cv2
 from pipeline.errors import ConfigError
 from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.vision import DetectorParams
-from pipeline.vision.catalogue import read_catalogue
+from pipeline.vision.catalogue import ObjectClass, family_classes, read_catalogue
 from pipeline.vision.classifier import classifier_accuracy, save_classifier, train_classifier
 from pipeline.vision.crops import LabelledView, joined, matched_crops, split_views, view_crops
 from pipeline.vision.detector import (
@@ -20,6 +20,7 @@ from pipeline.vision.detector import (
     dataset_names,
     evaluate_detector,
     export_detector,
+    objects_of,
     predicted_masks,
     small_class_names,
     train_detector,
@@ -82,7 +83,7 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
 
 
 def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorParams, small: set[str],
-                   run_dir: Path, plots: bool = False) -> dict:
+                   run_dir: Path, plots: bool = False, catalogue: list[ObjectClass] | None = None) -> dict:
     """The detector in ``detector_dir`` scored on ``split`` of the YOLO dataset ``data`` by
     :func:`score_views` (native resolution, per class, small parts), and per product the
     split's scenes were built for (``per_product``), with its YOLO network's masks scored
@@ -94,7 +95,7 @@ def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorP
     views = split_views(data.parent, split, classes)
     detector = Detector(detector_dir, device=params.device)
     scores = _scored(detector, views, classes, small, view_products(data.parent.parent),
-                     run_dir.with_name("confusion") if plots else None)
+                     run_dir.with_name("confusion") if plots else None, catalogue=catalogue)
     two_stage = detector.classifier is not None
     best = run_dir / "weights" / "best.pt"
     scores["yolo"] = {k: v for k, v in evaluate_detector(best, data, params, split, run_dir.with_name(f"val_{split}"),
@@ -106,21 +107,22 @@ def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorP
     return scores
 
 
-def score_unseen(detector_dir: Path, data: Path, catalogue: list[str], params: DetectorParams,
+def score_unseen(detector_dir: Path, data: Path, catalogue: list[ObjectClass], params: DetectorParams,
                  small: set[str]) -> dict | None:
     """The detector on the unseen products' scenes (split :data:`UNSEEN`, labels indexing
-    the ``catalogue``'s names), None when there are none. Their objects of classes outside
+    the ``catalogue``), None when there are none. Their objects of classes outside
     the detector's head cannot be named: ``mask_map50`` scores the known classes' objects
     (a known class's mask over an unknown part is a false alarm, as the robot would take it),
     ``agnostic_mask_map50`` every object; ``known_share``: the share of the objects whose
     class the head has."""
-    views = split_views(data.parent, UNSEEN, catalogue)
+    views = split_views(data.parent, UNSEEN, [c.name for c in catalogue])
     if not views:
         return None
     detector = Detector(detector_dir, device=params.device)
     head = [detector.names[k] for k in sorted(detector.names)]
     known = [_only(v, set(head)) for v in views]
-    scores = _scored(detector, known, head, small, view_products(data.parent.parent), None, agnostic_views=views)
+    scores = _scored(detector, known, head, small, view_products(data.parent.parent), None, agnostic_views=views,
+                     catalogue=catalogue)
     instances = sum(len(v.names) for v in views)
     scores["known_share"] = round(sum(len(v.names) for v in known) / instances, 4) if instances else None
     return scores
@@ -134,15 +136,26 @@ def _only(view: LabelledView, names: set[str]) -> LabelledView:
 
 def _scored(detector: Detector, views: list[LabelledView], classes: list[str], small: set[str],
             products: dict[str, str], confusion_dir: Path | None,
-            agnostic_views: list[LabelledView] | None = None) -> dict:
-    """:func:`score_views` of ``detector`` on ``views`` (each view detected once), with
-    ``per_product`` (``products``: view stem -> its scene's product) and the class-agnostic
-    ``agnostic_mask_map50`` of its masks on ``agnostic_views`` (default: ``views``)."""
-    found, objects = {}, {}
+            agnostic_views: list[LabelledView] | None = None, catalogue: list[ObjectClass] | None = None) -> dict:
+    """:func:`score_views` of ``detector`` on ``views`` (one YOLO pass a view), with
+    ``per_product`` (``products``: view stem -> its scene's product), the class-agnostic
+    ``agnostic_mask_map50`` of its masks on ``agnostic_views`` (default: ``views``) and, given
+    the ``catalogue``, ``product_prior``: the figures when a view's masks may only be named
+    as the classes of its product's family (what the robot knows it assembles,
+    ``grasp.product_prior``)."""
+    found, objects, primed = {}, {}, {}
     for v in agnostic_views or views:     # the same images (the agnostic views keep every true mask)
-        found[v.name], objects[v.name] = detector.detect_and_find(v.image_bgr, conf=SCORE_CONF, depth_mm=v.depth_mm)
+        masks = detector.find(v.image_bgr, conf=SCORE_CONF)      # one YOLO pass for every figure
+        found[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF)
+        objects[v.name] = objects_of(masks)
+        if catalogue is not None:
+            primed[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF,
+                                           classes=family_classes(catalogue, products[v.name]))
     scores = score_views(views, lambda v: found[v.name], classes, small, confusion_dir)
     scores["agnostic_mask_map50"] = _agnostic(agnostic_views or views, objects)["mask_map50"]
+    if catalogue is not None:
+        prior = score_views(views, lambda v: primed[v.name], classes, small)
+        scores["product_prior"] = {k: prior[k] for k in ("mask_map50", "mask_map50_95", "small_mask_map50")}
     scores["per_product"] = {}
     for product in sorted({products[v.name] for v in views}):
         mine = [v for v in views if products[v.name] == product]
@@ -181,15 +194,18 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
     catalogue = read_catalogue(objects_dir)
     small = small_class_names(catalogue, params.small_part_mm)
     scored = "test" if images["test"] else "val"
-    scores = {scored: score_detector(Path(out), data, scored, params, small, Path(run_dir), plots=True)}
+    scores = {scored: score_detector(Path(out), data, scored, params, small, Path(run_dir), plots=True,
+                                     catalogue=catalogue)}
     test = scores[scored]
-    unseen = score_unseen(Path(out), data, [c.name for c in catalogue], params, small)
+    unseen = score_unseen(Path(out), data, catalogue, params, small)
     metrics = {
         "design": params.design, "model": params.model, "imgsz": params.imgsz, "epochs": params.epochs,
         "device": params.device, "images": images, "train_seconds": built["train_seconds"], "init": built["init"],
         "mask_map50": test["mask_map50"], "mask_map50_95": test["mask_map50_95"],
         "small_part_mm": params.small_part_mm, "small_mask_map50": test["small_mask_map50"],
         "agnostic_mask_map50": test["agnostic_mask_map50"],
+        "product_prior_mask_map50": test["product_prior"]["mask_map50"],
+        "product_prior_small_mask_map50": test["product_prior"]["small_mask_map50"],
         "yolo_mask_map50": test["yolo"]["mask_map50"], "yolo_box_map50": test["yolo"]["box_map50"],
         "per_product": {p: {k: v[k] for k in ("mask_map50", "small_mask_map50", "agnostic_mask_map50")}
                         for p, v in test["per_product"].items()},
@@ -198,8 +214,8 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
     if unseen is not None:
         metrics["unseen"] = {"products": sorted(unseen["per_product"]), "images": unseen["views"],
                              **{k: unseen[k] for k in ("mask_map50", "small_mask_map50", "agnostic_mask_map50",
-                                                       "known_share", "instances", "classes_scored",
-                                                       "per_product")}}
+                                                       "product_prior", "known_share", "instances",
+                                                       "classes_scored", "per_product")}}
     if "classifier" in built:
         metrics["classifier"] = {**built["classifier"], "test_accuracy": test["classifier_accuracy"]}
     return DetectorResult(metrics, training_curve(Path(run_dir)))

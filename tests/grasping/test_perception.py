@@ -22,9 +22,11 @@ class FakeDetector:
         self.detections = detections
         self.asked: list[float] = []
 
-    def detect(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None) -> list[Detection]:
+    def detect(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None,
+               classes=None) -> list[Detection]:
         self.asked.append(conf)
-        return [d for d in self.detections if d.confidence >= conf]
+        self.classes = classes
+        return [d for d in self.detections if d.confidence >= conf and (classes is None or d.name in classes)]
 
 
 def _detection(name: str, confidence: float, mask: np.ndarray) -> Detection:
@@ -82,3 +84,9 @@ def test_target_recall_counts_percepts_over_a_visible_copy():
     assert target_seen(observation, aware, "Steel_Ball", [1, 2], min_pixels=5) == (True, True)
     # a copy with too few pixels in view is not visible: nothing to find
     assert target_seen(observation, aware, "Steel_Ball", [2], min_pixels=500) == (False, False)
+
+
+def test_the_product_prior_reaches_the_detector():
+    detector = FakeDetector(DETECTIONS)
+    percepts = detector_percepts(_observation(), detector, conf=0.25, min_pixels=5, classes={"Beaker", "Steel_Ball"})
+    assert detector.classes == {"Beaker", "Steel_Ball"} and [p.name for p in percepts] == ["Beaker"]

@@ -60,6 +60,7 @@ def write_reports(root: Path) -> Path:
                                               "per_product": {"HTRV16M_B0A": {
                                                   "mask_map50": 0.1, "small_mask_map50": 0.02, "views": 2,
                                                   "instances": 12, "agnostic_mask_map50": 0.3}}}},
+                          "product_prior_mask_map50": 0.2, "product_prior_small_mask_map50": 0.1,
                           "unseen": {"products": ["CR06A"], "mask_map50": 0.05, "small_mask_map50": None,
                                      "classes_scored": 3, "known_share": 0.75,
                                      "per_product": {"CR06A": {"mask_map50": 0.05, "small_mask_map50": None,
@@ -143,6 +144,7 @@ def test_markdown_has_every_section_and_only_local_images(tmp_path):
     assert "| HTRV16M_B0A | 2 | 12 | 0.1 | 0.02 | 0.3 | test |" in text                 # per product
     assert "| CR06A | 1 | 4 | 0.05 | – | 0.2 | unseen |" in text and "(75 % of them)" in text
     assert "| unseen products | 0.05 | – | – | 3 | – | – | – |" in text
+    assert "With the product prior" in text and "mask mAP50 0.2, small parts 0.1." in text
 
 
 def test_default_profile_says_so(tmp_path):

@@ -8,7 +8,7 @@ import yaml
 from pipeline.errors import ConfigError
 from pipeline.params import ScenesParams, load_params
 from pipeline.vision import vulkan
-from pipeline.vision.catalogue import product_family, read_catalogue
+from pipeline.vision.catalogue import family_classes, product_family, read_catalogue
 from pipeline.vision.dataset import data_yaml, head_classes, plan_scenes
 from pipeline.vision.layout import UNSEEN
 from pipeline.vision.scene_flow import _products, _throughput
@@ -30,6 +30,9 @@ def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
     for plan in plans:
         assert len(plan.class_ids) == 22
         assert all(any(product_family(x) == plan.family for x in classes[c].products) for c in plan.class_ids)
+    for plan in plans:                                                 # the product prior's classes hold them
+        assert {classes[c].name for c in plan.class_ids} <= family_classes(classes, plan.product)
+    assert "Valve_Body" in family_classes(classes, "HTRV16M_B0A") and not family_classes(classes, "XX01")
     cv01s = {c.id for c in classes if "CV01S" in c.products}
     assert cv01s <= set(plans[0].class_ids)                          # all of its own objects, then its family's
     assert plan_scenes(classes, ["CV01S", "HTRV16M_B0A"], p, seed=0) == plans                  # seeded

@@ -138,6 +138,7 @@ def test_training_one_epoch_offline_attempts_no_network_access(tmp_path, no_netw
 
 @pytest.mark.sim   # YOLO training and prediction
 def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_path, no_network, monkeypatch):
+    from pipeline.vision.catalogue import ObjectClass
     from pipeline.vision.detector import DetectorError
     from pipeline.vision.detector_flow import build_detector, score_detector, score_unseen
 
@@ -161,7 +162,14 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     assert 0.0 <= scores["mask_map50"] <= 1.0 and set(scores["per_class"]) <= {"Disc", "Square"}
     assert set(scores["per_product"]) == {"PA", "PB"} and scores["per_product"]["PA"]["views"] == 3
     assert 0.0 <= scores["agnostic_mask_map50"] <= 1.0
-    unseen = score_unseen(out, data, ["Disc", "Square", "Triangle"], params, small={"Disc"})
+    catalogue = [ObjectClass(k, name, "part", "disc", "steel", products, "", "", (10.0, 10.0, 10.0), 0.01)
+                 for k, (name, products) in enumerate((("Disc", ("PA", "PB", "PC")), ("Square", ("PA",)),
+                                                       ("Triangle", ("PC",))))]
+    primed = score_detector(out, data, "test", params, small={"Disc"}, run_dir=run, catalogue=catalogue)
+    assert 0.0 <= primed["product_prior"]["mask_map50"] <= 1.0     # PB's views: only discs may be named
+    for d in detector.detect(image, conf=0.0, depth_mm=depth, classes={"Disc"}):
+        assert d.name == "Disc"
+    unseen = score_unseen(out, data, catalogue, params, small={"Disc"})
     assert unseen["views"] == 6 and unseen["known_share"] == pytest.approx(2 / 3)   # the triangles: not in the head
     assert unseen["instances"] == 12 and set(unseen["per_product"]) == {"PC"}
     assert 0.0 <= unseen["agnostic_mask_map50"] <= 1.0
