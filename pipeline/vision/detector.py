@@ -292,7 +292,7 @@ class Detector:
         detections = []
         for (_, objectness, box, mask), p in zip(found, probabilities, strict=True):
             for c in np.argsort(-p)[:top_classes]:
-                if objectness * p[c] >= conf:
+                if p[c] > 0 and objectness * p[c] >= conf:     # a class ruled out is never reported
                     detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
         return detections
 

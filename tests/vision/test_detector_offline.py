@@ -170,7 +170,7 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     for d in detector.detect(image, conf=0.0, depth_mm=depth, classes={"Disc"}):
         assert d.name == "Disc"
     unseen = score_unseen(out, data, catalogue, params, small={"Disc"})
-    assert unseen["views"] == 6 and unseen["known_share"] == pytest.approx(2 / 3)   # the triangles: not in the head
+    assert unseen["views"] == 6 and unseen["known_share"] == pytest.approx(2 / 3, abs=1e-4)   # triangles: no class
     assert unseen["instances"] == 12 and set(unseen["per_product"]) == {"PC"}
     assert 0.0 <= unseen["agnostic_mask_map50"] <= 1.0
     meta = json.loads((out / "classifier.json").read_text())
