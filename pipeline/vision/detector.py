@@ -296,15 +296,11 @@ class Detector:
                     detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
         return detections
 
-    def find_objects(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[Detection]:
-        """The YOLO network's masks with its own confidence, each as one class ``object``
-        (two-stage: the first stage's objectness, before any naming): what a class-agnostic
-        score of the masks reads."""
-        return objects_of(self.find(image_bgr, conf))
-
 
 def objects_of(found: list[tuple[int, float, tuple, np.ndarray]]) -> list[Detection]:
-    """:meth:`Detector.find`'s masks, each as one class ``object``."""
+    """:meth:`Detector.find`'s masks with the network's own confidence, each as one class
+    ``object`` (two-stage: the first stage's objectness, before any naming): what a
+    class-agnostic score of the masks reads."""
     return [Detection(0, "object", s, b, m) for _, s, b, m in found]
 
 
