@@ -834,6 +834,7 @@ stages:
       - pipeline/params
       - pipeline/progress.py
       - pipeline/vision/__init__.py
+      - pipeline/vision/box_masks.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/classifier.py
       - pipeline/vision/crops.py
@@ -887,6 +888,7 @@ stages:
       - pipeline/params
       - pipeline/progress.py
       - pipeline/vision/__init__.py
+      - pipeline/vision/box_masks.py
       - pipeline/vision/catalogue.py
       - pipeline/vision/classifier.py
       - pipeline/vision/crops.py

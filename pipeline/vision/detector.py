@@ -24,9 +24,10 @@ import numpy as np
 from pipeline.errors import AssemMateError
 from pipeline.params.vision import DetectorParams
 from pipeline.progress import Progress
+from pipeline.vision.box_masks import box_mask_predictor
 from pipeline.vision.catalogue import ObjectClass
 from pipeline.vision.detector_base import from_base_trainer, load_detector_base
-from pipeline.vision.offline import load_weights, offline_ultralytics
+from pipeline.vision.offline import load_weights, offline_ultralytics, torch_threads_kept
 
 WEIGHTS_FILE = "weights.safetensors"
 META_FILE = "detector.json"
@@ -138,13 +139,14 @@ def train_detector(data_yaml: Path, params: DetectorParams, seed: int, run_dir: 
     progress.attach(model)
     keep_torch_threads(model)
     start = time.perf_counter()
-    model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
-                nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,
-                workers=params.workers, patience=params.patience, optimizer=params.optimizer, lr0=params.lr0,
-                mosaic=params.mosaic, **params.augment.model_dump(),
-                close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
-                project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
-                verbose=False, single_cls=class_agnostic, **extra)
+    with torch_threads_kept():
+        model.train(data=str(data_yaml.resolve()), epochs=params.epochs, imgsz=params.imgsz, batch=params.batch,
+                    nbs=params.nominal_batch, warmup_epochs=params.warmup_epochs,
+                    workers=params.workers, patience=params.patience, optimizer=params.optimizer, lr0=params.lr0,
+                    mosaic=params.mosaic, **params.augment.model_dump(),
+                    close_mosaic=params.close_mosaic, device=params.device, seed=seed, deterministic=True,
+                    project=str(run_dir.parent.resolve()), name=run_dir.name, exist_ok=True, plots=False,
+                    verbose=False, single_cls=class_agnostic, **extra)
     progress.on_train_end()
     best = run_dir / "weights" / "best.pt"
     if not best.is_file():
@@ -272,20 +274,15 @@ class Detector:
 
     def name(self, found: list[tuple[int, float, tuple, np.ndarray]], image_bgr: np.ndarray,
              depth_mm: np.ndarray | None = None, conf: float = 0.25, top_classes: int = TOP_CLASSES,
-             classes: Collection[str] | None = None) -> list[Detection]:
-        """:meth:`find`'s masks of ``image_bgr`` as :meth:`detect` reports them."""
+             classes: Collection[str] | None = None, probabilities: np.ndarray | None = None) -> list[Detection]:
+        """:meth:`find`'s masks of ``image_bgr`` as :meth:`detect` reports them; two-stage,
+        ``probabilities`` (:meth:`probabilities` of the same masks) saves classifying them again."""
         allowed = None if classes is None else np.array([self.names[k] in classes for k in sorted(self.names)])
         if self.classifier is None:
             return [Detection(c, self.names[c], s, b, m) for c, s, b, m in found
                     if s >= conf and (allowed is None or allowed[c])]
-        if depth_mm is None:
-            raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
-        from pipeline.vision.classifier import class_probabilities
-        from pipeline.vision.crops import object_crop, stack_crops
-
-        crops = stack_crops([object_crop(image_bgr, depth_mm, m, self.crop_px) for _, _, _, m in found],
-                            [-1] * len(found), self.crop_px)
-        probabilities = class_probabilities(self.classifier, crops)   # (N, classes)
+        if probabilities is None:
+            probabilities = self.probabilities(found, image_bgr, depth_mm)
         if allowed is not None:
             probabilities = probabilities * allowed[None, :]
             probabilities = probabilities / np.maximum(probabilities.sum(axis=1, keepdims=True), 1e-12)
@@ -295,6 +292,21 @@ class Detector:
                 if p[c] > 0 and objectness * p[c] >= conf:     # a class ruled out is never reported
                     detections.append(Detection(int(c), self.names[int(c)], float(objectness * p[c]), box, mask))
         return detections
+
+    def probabilities(self, found: list[tuple[int, float, tuple, np.ndarray]], image_bgr: np.ndarray,
+                      depth_mm: np.ndarray | None) -> np.ndarray:
+        """Two-stage: the part classifier's (N, classes) probabilities for :meth:`find`'s N
+        masks, from their RGB-D crops of the frame (``depth_mm`` (H, W) millimetres)."""
+        if self.classifier is None:
+            raise DetectorError("a one-stage detector has no part classifier")
+        if depth_mm is None:
+            raise DetectorError("the two-stage detector names its masks from RGB-D crops: pass the frame's depth")
+        from pipeline.vision.classifier import class_probabilities
+        from pipeline.vision.crops import object_crop, stack_crops
+
+        crops = stack_crops([object_crop(image_bgr, depth_mm, m, self.crop_px) for _, _, _, m in found],
+                            [-1] * len(found), self.crop_px)
+        return class_probabilities(self.classifier, crops)
 
 
 def objects_of(found: list[tuple[int, float, tuple, np.ndarray]]) -> list[Detection]:
@@ -308,14 +320,15 @@ def predicted_masks(model: Any, image_bgr: np.ndarray, imgsz: int, conf: float,
                     device: str = "cpu") -> list[tuple[int, float, tuple[float, float, float, float], np.ndarray]]:
     """``(class id, confidence, box, mask)`` of each non-empty mask an ultralytics YOLO-seg
     ``model`` predicts in an (H, W, 3) BGR image at ``imgsz``, confidence ``conf`` or more;
-    masks (H, W) bool at the image's size."""
-    result = model.predict(image_bgr, imgsz=imgsz, conf=conf, device=device, verbose=False, retina_masks=True)[0]
-    if result.masks is None:
-        return []
+    masks (H, W) bool at the image's size, ultralytics' native masks (``retina_masks``) computed
+    inside their boxes only (:mod:`pipeline.vision.box_masks`)."""
+    with torch_threads_kept():
+        result = model.predict(image_bgr, imgsz=imgsz, conf=conf, device=device, verbose=False,
+                               predictor=box_mask_predictor())[0]
     boxes = result.boxes
-    masks = result.masks.data.cpu().numpy() > 0.5
     return [(int(c), float(s), tuple(float(x) for x in b), m)
-            for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), masks, strict=True)
+            for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), result.box_masks,
+                                  strict=True)
             if m.any()]
 
 
@@ -337,9 +350,10 @@ def evaluate_detector(checkpoint: Path, data_yaml: Path, params: DetectorParams,
 
     data_yaml = scratch_dataset(data_yaml, out_dir.with_name(out_dir.name + "_dataset"))
     model = YOLO(str(checkpoint))
-    metrics = model.val(data=str(data_yaml.resolve()), split=split, imgsz=params.imgsz, batch=params.batch,
-                        device=params.device, plots=plots, verbose=False, project=str(out_dir.parent.resolve()),
-                        name=out_dir.name, exist_ok=True, single_cls=class_agnostic)
+    with torch_threads_kept():
+        metrics = model.val(data=str(data_yaml.resolve()), split=split, imgsz=params.imgsz, batch=params.batch,
+                            device=params.device, plots=plots, verbose=False, project=str(out_dir.parent.resolve()),
+                            name=out_dir.name, exist_ok=True, single_cls=class_agnostic)
     names = {0: "object"} if class_agnostic else dataset_names(data_yaml)
     per_class = {}
     for k, class_id in enumerate(metrics.box.ap_class_index):

@@ -145,12 +145,14 @@ def _scored(detector: Detector, views: list[LabelledView], classes: list[str], s
     ``grasp.product_prior``)."""
     found, objects, primed = {}, {}, {}
     for v in agnostic_views or views:     # the same images (the agnostic views keep every true mask)
-        masks = detector.find(v.image_bgr, conf=SCORE_CONF)      # one YOLO pass for every figure
-        found[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF)
+        masks = detector.find(v.image_bgr, conf=SCORE_CONF)      # one YOLO pass for every figure ...
+        named = {} if detector.classifier is None else {      # ... and one classifier pass
+            "probabilities": detector.probabilities(masks, v.image_bgr, v.depth_mm)}
+        found[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF, **named)
         objects[v.name] = objects_of(masks)
         if catalogue is not None:
             primed[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF,
-                                           classes=family_classes(catalogue, products[v.name]))
+                                           classes=family_classes(catalogue, products[v.name]), **named)
     scores = score_views(views, lambda v: found[v.name], classes, small, confusion_dir)
     scores["agnostic_mask_map50"] = _agnostic(agnostic_views or views, objects)["mask_map50"]
     if catalogue is not None:

@@ -15,7 +15,9 @@ Every place ultralytics 8.4 would reach the network, and what turns it off:
   ``yolo11n-seg.pt`` would be a download and is refused.
 
 It also imports torch before ultralytics, whose ``OMP_NUM_THREADS=1`` default would
-otherwise leave this process's torch with one thread.
+otherwise leave this process's torch with one thread; and every ``train``, ``val`` and
+``predict`` call (its ``select_device``) sets torch to ``cpu_count - 1`` threads, 1 on
+2 cores, for the rest of the process: :func:`torch_threads_kept` undoes that.
 
 Settings, fonts, weights and runs all live under the project's ``.cache/ultralytics``.
 """
@@ -24,6 +26,8 @@ from __future__ import annotations
 
 import os
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from pipeline.errors import ConfigError
@@ -73,3 +77,17 @@ def load_weights(path: str | Path) -> Path:
     if not path.is_file():
         raise ConfigError(f"detector.weights: {path} is not a local file (weights are never downloaded)")
     return path
+
+
+@contextmanager
+def torch_threads_kept() -> Iterator[None]:
+    """Restore this process's torch thread count after an ultralytics call (its
+    ``select_device`` leaves 1 thread on 2 cores: after one ``predict`` the detector
+    stage's part classifier trained an epoch in 18 s instead of 11)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)

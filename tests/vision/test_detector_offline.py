@@ -153,8 +153,12 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     assert detector.design == "two_stage" and detector.names == {0: "Disc", 1: "Square"}
     image = cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "test_0.png"))
     depth = cv2.imread(str(tmp_path / "depth" / "test_0.png"), cv2.IMREAD_UNCHANGED)
+    import torch
+
+    threads = torch.get_num_threads()
     for d in detector.detect(image, conf=0.0, depth_mm=depth):   # an untrained YOLO may find nothing
         assert d.mask.shape == (SIZE, SIZE) and d.name in ("Disc", "Square") and 0.0 <= d.confidence <= 1.0
+    assert torch.get_num_threads() == threads                     # ultralytics' predict left them alone
     with pytest.raises(DetectorError, match="pass the frame's depth"):
         detector.detect(image, conf=0.0)
     scores = score_detector(out, data, "test", params, small={"Disc"}, run_dir=run)
@@ -199,6 +203,24 @@ def test_training_keeps_the_process_torch_threads(monkeypatch):
         assert torch.get_num_threads() == 1
         for fn in callbacks["on_pretrain_routine_start"]:
             fn(None)
+        assert torch.get_num_threads() == 3
+    finally:
+        torch.set_num_threads(before)
+
+
+def test_ultralytics_calls_leave_the_process_torch_threads_as_they_were(monkeypatch):
+    import torch
+    from ultralytics.utils import torch_utils
+
+    from pipeline.vision.offline import torch_threads_kept
+
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(3)
+        monkeypatch.setattr(torch_utils, "NUM_THREADS", 1)   # ultralytics on 2 cores
+        with torch_threads_kept():
+            torch_utils.select_device("cpu", verbose=False)   # what predict, val and train run
+            assert torch.get_num_threads() == 1
         assert torch.get_num_threads() == 3
     finally:
         torch.set_num_threads(before)
