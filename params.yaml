@@ -332,10 +332,11 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
                              # product_prior_mask_map50 is the detector's figure so
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
-  isolated_poses: 2          # the grasp benchmark beside the episodes: every class of the test scenes the planning
+  isolated_poses: 1          # the grasp benchmark beside the episodes: every class of the test scenes the planning
                              # cases run in (their products') alone in the tray at up to this many of its rest poses
                              # there (lying on the floor only; seeded order), picked by the geometric planner from
-                             # ground truth (per-class success, the gripper's limits); 0: off
+                             # ground truth (per-class success, the gripper's limits); 0: off. 1 (~80 picks; 2: 113,
+                             # 1.3 min more of the hour); the paper profile: 3
   clutter_picks: 1           # the in-clutter grasp benchmark: up to this many free objects of each class in those
                              # test scenes (nothing lies on them) picked once each from the scene's initial state, from
                              # ground truth (per-class success in clutter, apart from planning); 0: off; null:

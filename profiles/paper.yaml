@@ -48,3 +48,4 @@ grasp.cases.multi: 10
 grasp.cases.runs: 10
 grasp.workers: 8
 grasp.clutter_picks: null    # every free object of the test scenes picked once
+grasp.isolated_poses: 3      # every class alone in up to three of its rest poses

@@ -6,7 +6,8 @@ Scene rendering, grasp episodes and (with Dask) evaluation call :func:`fan_out`,
 - ``local``: a ``concurrent.futures.ProcessPoolExecutor`` of ``local_workers`` processes,
   started with ``spawn`` (as Prefect's process pool did: SAPIEN, ManiSkill and torch do not
   survive a fork after they initialised). Rendering and simulation hold the GIL, so threads
-  would share one core. With one worker the items run inline, in this process.
+  would share one core; each process gets ``cpu_count // local_workers`` torch threads.
+  With one worker the items run inline, in this process.
 - ``dask``: a ``distributed.Client`` on ``parallel.dask_address``, or on a
   ``distributed.LocalCluster`` of ``dask_workers`` single-threaded worker processes started
   for the call (``dask_address: null``, what the tests use). A remote cluster's workers need
@@ -28,6 +29,7 @@ import contextlib
 import functools
 import logging
 import multiprocessing
+import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
@@ -70,8 +72,9 @@ def fan_out(fn: Callable[[Any], Any], items: Iterable[Any], parallel: ParallelPa
             _call_reset(reset)
     if parallel.task_runner == "local":
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(local_workers, mp_context=context,
-                                                    initializer=_worker_logging) as pool:
+        threads = max(1, (os.cpu_count() or 1) // local_workers)
+        with concurrent.futures.ProcessPoolExecutor(local_workers, mp_context=context, initializer=_worker_init,
+                                                    initargs=(threads,)) as pool:
             futures = [pool.submit(run, _Packed(item)) for item in items]
             try:
                 return _collect(futures, progress)
@@ -172,6 +175,16 @@ def _collect(futures: list[Any], progress: Progress | None) -> list:
         if progress is not None and len(futures) > 1 and (done % step == 0 or done == len(futures)):
             progress(done, len(futures))
     return out
+
+
+def _worker_init(threads: int) -> None:
+    """A local worker process: its share of the cores for torch and OpenMP (two grasp
+    workers of two threads each on 2 cores took 9-22 % longer a pick than of one each, by
+    kind of episode), and its logging (:func:`_worker_logging`)."""
+    os.environ["OMP_NUM_THREADS"] = str(threads)     # read when torch is first imported ...
+    if "torch" in sys.modules:                       # ... or set on a torch already there
+        sys.modules["torch"].set_num_threads(threads)
+    _worker_logging()
 
 
 def _worker_logging() -> None:
