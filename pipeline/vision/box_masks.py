@@ -2,8 +2,9 @@
 
 ultralytics' native masks (``retina_masks=True``, ``ops.process_mask_native``) upsample every
 detection's prototype mask to the whole image, threshold it, then zero it outside its box:
-with the few hundred detections of a low confidence floor on a 640 x 480 frame that is
-~100 M interpolated pixels a frame, 1.2 s of a 1.3 s prediction on 2 cores. The upsampling
+with the ~260 detections of a low confidence floor on a 640 x 480 frame that is ~80 M
+interpolated pixels a frame (0.69 s a view against 0.10 here, 2 threads:
+``benchmarks/detector_masks.py``). The upsampling
 is linear and separable, so the same logits inside a box are
 
     L_box = R[y0:y1] @ (c @ P) @ C[x0:x1]^T
@@ -11,8 +12,9 @@ is linear and separable, so the same logits inside a box are
 with ``P`` the (K, mh, mw) prototypes, ``c`` a detection's (K,) coefficients and ``R``
 (H, mh), ``C`` (W, mw) the row and column interpolation matrices, which are read off
 ultralytics' own upsampling applied to basis images (cached per shape). The box crop keeps
-the pixels ``x1 <= col < x2`` and ``y1 <= row < y2`` as ``ops.crop_mask`` does; masks are
-equal to ultralytics' up to float rounding of logits at 0 (a test compares the two).
+the pixels ``x1 <= col < x2`` and ``y1 <= row < y2`` as ``ops.crop_mask`` does. The masks
+equal ultralytics' (``tests/vision/test_box_masks.py``; a logit within float rounding of 0
+could in principle fall on the other side).
 """
 
 from __future__ import annotations
