@@ -44,6 +44,12 @@ def flaky(x: int) -> tuple[int, int]:
     return x, os.getpid()
 
 
+def torch_threads(x: int) -> int:
+    import torch
+
+    return torch.get_num_threads()
+
+
 def reset_state() -> None:
     _STATE.pop("dirty", None)
     _STATE["resets"] = _STATE.get("resets", 0) + 1
@@ -134,6 +140,13 @@ def test_items_run_in_worker_processes_and_return_in_order(kind):
     out = fan_out(functools.partial(square, table=list(range(8))), range(8), _parallel(kind), local_workers=2)
     assert [v for v, _ in out] == [x * x for x in range(8)]
     assert os.getpid() not in {pid for _, pid in out}
+
+
+@pytest.mark.sim   # worker processes
+def test_each_local_worker_gets_its_share_of_the_cores_for_torch(monkeypatch):
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")           # what the workers would inherit (torch: at most the cores)
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)      # in this process, where the share is computed
+    assert fan_out(torch_threads, range(4), _parallel(), local_workers=2) == [1] * 4
 
 
 @pytest.mark.sim   # worker processes
