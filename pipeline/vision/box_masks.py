@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
 import torch
@@ -80,23 +79,20 @@ def _native_upsample(logits: torch.Tensor, h: int, w: int) -> torch.Tensor:
     return ops.scale_masks(upsampled, (h, w))
 
 
+@lru_cache(maxsize=1)
 def box_mask_predictor() -> type:
     """An ultralytics ``SegmentationPredictor`` whose results carry ``box_masks`` (the list
     :func:`box_masks` returns, in the order of ``boxes``) instead of ``masks``; for
-    ``model.predict(..., predictor=box_mask_predictor())``."""
+    ``model.predict(..., predictor=box_mask_predictor())`` (one class, so ultralytics keeps
+    the predictor it set up between calls)."""
     from ultralytics.engine.results import Results
     from ultralytics.models.yolo.segment import SegmentationPredictor
     from ultralytics.utils import ops
 
-    return _predictor_class(SegmentationPredictor, Results, ops)
-
-
-@lru_cache(maxsize=1)
-def _predictor_class(base: type, results: type, ops: Any) -> type:
-    class BoxMaskPredictor(base):
+    class BoxMaskPredictor(SegmentationPredictor):
         def construct_result(self, pred, img, orig_img, img_path, proto):   # noqa: ANN001, ANN202 (ultralytics')
             pred[:, :4] = ops.scale_boxes(img.shape[2:], pred[:, :4], orig_img.shape)
-            result = results(orig_img, path=img_path, names=self.model.names, boxes=pred[:, :6])
+            result = Results(orig_img, path=img_path, names=self.model.names, boxes=pred[:, :6])
             result.box_masks = box_masks(proto, pred[:, 6:], pred[:, :4], orig_img.shape[:2]) if len(pred) else []
             return result
 
