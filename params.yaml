@@ -332,6 +332,11 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
                              # product_prior_mask_map50 is the detector's figure so
   max_grasps_per_target: 8   # grasp operations a target may take before it counts as not reached
   max_attempts_per_object: 3 # failed picks at one spot before the robot gives that object up
+  clear_above_contacts: 50   # when the chosen object's best grasp would touch more scene points than this (its open
+                             # gripper pushing a neighbour), pick the neighbour in the way first if nothing lies on
+                             # it and it has a collision-free grasp (pipeline/grasping/clearing.py); null: never.
+                             # At 94ef34c touching grasps held 18 % of planning picks (under 50 points ~50 %, above
+                             # 13 %), collision-free ones 84 %; planning cases, physical executor only
   isolated_poses: 1          # the grasp benchmark beside the episodes: every class of the test scenes the planning
                              # cases run in (their products') alone in the tray at up to this many of its rest poses
                              # there (lying on the floor only; seeded order), picked by the geometric planner from

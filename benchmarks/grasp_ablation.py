@@ -4,7 +4,8 @@ Runs the default profile's planning cases (every run of each, as the grasp stage
 the geometric planner, ground-truth perception and the physical executor, once per variant
 of ``grasp`` params (``key=value`` over ``grasp.gripper`` or ``grasp``), and prints per
 variant the grasp operations, grasp success, target success and OPR with their 95 %
-intervals, the failure tally, operations and success per grasp family, and seconds.
+intervals (the share of clearing picks and the decision OPR too), the failure tally,
+operations and success per grasp family, and seconds.
 ``default`` is params.yaml as it stands. Needs the scenes and evaluate outputs
 (``dvc repro evaluate scenes``).
 
@@ -67,7 +68,8 @@ def main() -> int:
                    for scene in scenes_for_case(case, annotations, grasp.cases, params.seed)]
         m = summarise_episodes(records, grasp.max_grasps_per_target)
         print(json.dumps({"variant": spec, "episodes": m["episodes"], "grasp_operations": m["grasp_operations"],
-                          **{k: [m[k], m[f"{k}_ci95"]] for k in ("grasp_success", "target_success", "opr")},
+                          **{k: [m[k], m[f"{k}_ci95"]] for k in ("grasp_success", "clearing", "target_success", "opr",
+                                                                 "opr_decision")},
                           "failure_tally": m["failure_tally"],
                           "per_family": {f: [v["operations"], v["success"]] for f, v in per_family(records).items()},
                           "seconds": round(time.perf_counter() - start, 1)}),

@@ -31,6 +31,7 @@ from pipeline.params.grasp import CasesParams
 from pipeline.vision.catalogue import product_family
 
 PREDICTION_KEYS = ("input", "prediction", "output", "graph_id", "kind")
+PLANNING_KINDS = ("single", "multi")   # cases from QA answers (the grasp benchmarks' are isolated and clutter)
 
 
 class PredictionsError(AssemMateError):
@@ -53,7 +54,7 @@ def read_predictions(path: str | Path) -> list[dict]:
         missing = [k for k in PREDICTION_KEYS if not isinstance(record, dict) or k not in record]
         if missing:
             raise PredictionsError(f"{path}: record {i}: missing {', '.join(missing)}")
-        if record["kind"] not in ("single", "multi"):
+        if record["kind"] not in PLANNING_KINDS:
             raise PredictionsError(f"{path}: record {i}: kind must be single or multi, got {record['kind']!r}")
     return records
 

@@ -23,11 +23,12 @@ import cv2
 import numpy as np
 import torch
 
-from pipeline.grasping.cases import PlanningCase
+from pipeline.grasping.cases import PLANNING_KINDS, PlanningCase
+from pipeline.grasping.clearing import obstructing
 from pipeline.grasping.execution import Executor
 from pipeline.grasping.grasp_pose import GraspPose, by_family, grasp_candidates, shortlist
 from pipeline.grasping.metrics import DROPPED
-from pipeline.grasping.occlusion import blockers, optimal_next
+from pipeline.grasping.occlusion import blockers, free, optimal_next, perceived_relation
 from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts, target_seen
 from pipeline.grasping.planners import Planner, PlanningState
 from pipeline.grasping.task import CAMERA
@@ -36,6 +37,7 @@ from pipeline.vision.catalogue import family_classes
 
 MIN_PIXELS = 15        # smaller masks are noise (a steel ball seen whole is about 95 pixels)
 REACH_CHECKS = 6        # best grasp candidates of each family tested for a collision-free arm pose
+CLEARING_TRIES = 2      # neighbours in the way of a grasp tried for a clean pick of their own (clearing.py)
 FLOOR_POINT_M = 0.001   # scene points lower than this are the tray floor
 SAME_SPOT_M = 0.015     # a mask centred this close to a failed pick is taken for the same object
 TELEPORT_SETTLE_S = 1.0  # simulated after a teleported removal, before the next picture (a pick's lift, move
@@ -83,6 +85,8 @@ class Operation:
     target_found: bool | None = None    # a percept of the target's class lay over a visible copy
     family: str | None = None           # the grasp family executed (grasp_pose.FAMILIES; None: no grasp ran)
     contacts: int | None = None         # scene points the executed grasp's open gripper touched (0: collision-free)
+    clears: str | None = None           # the planner's choice this pick makes room for (clearing.py; None: the
+                                        # pick is the planner's choice)
 
     def record(self) -> dict:
         return dict(self.__dict__)
@@ -197,6 +201,7 @@ class EpisodeRunner:
         self.executor.go_to_place()
         memory = FailureMemory()
         budget = case.budget or self.params.max_grasps_per_target
+        clearing = self.params.clear_above_contacts if case.kind in PLANNING_KINDS and executor == "physical" else None
         result = EpisodeResult(case.id, case.kind, annotation["scene"], planner.name, perception, executor,
                                budget, list(case.targets))
         for target in case.targets:
@@ -206,7 +211,7 @@ class EpisodeRunner:
             steps, reached = 0, False
             while steps < budget and not reached and self._copies(target):
                 operation = self._operation(target, planner, perception, executor == "teleport", memory,
-                                            result.frames if frames else None, steps + 1)
+                                            result.frames if frames else None, steps + 1, clearing)
                 if operation is None:
                     break                       # the planner sees nothing to pick
                 steps += 1
@@ -223,9 +228,11 @@ class EpisodeRunner:
         return [k for k in self.base.in_scene if self.base.names[k] == target]
 
     def _operation(self, target: str, planner: Planner, perception: str, teleport: bool, memory: FailureMemory,
-                   frames: list | None, step: int) -> Operation | None:
+                   frames: list | None, step: int, clearing: int | None = None) -> Operation | None:
         """Perceive, choose, grasp and execute once (``teleport``: remove the chosen object
-        without a grasp); None when the planner has no choice."""
+        without a grasp; ``clearing``: a neighbour in the way of the chosen object's grasp may
+        be picked first when it touches more scene points than this, :meth:`_room_for`); None
+        when the planner has no choice."""
         observation = capture(self.env)
         points = observation.points()
         seen = self._percepts(observation, perception, target)
@@ -239,32 +246,55 @@ class EpisodeRunner:
         choice = planner.choose(state)
         if choice.index is None and choice.object is None:
             return None
-        percept = None if choice.index is None else percepts[choice.index]
+        index, grasp, reason, clears = choice.index, None, "", None
+        if not teleport and index is not None:
+            index, grasp, reason, clears = self._room_for(points, observation, percepts, index, memory, clearing)
+        percept = None if index is None else percepts[index]
         truth = choice.object if percept is None else percept.truth
         label = f"{self.base.names[truth]} (unseen)" if percept is None else percept.label
         operation = Operation(target, label, None if truth is None else self.base.names[truth],
                               truth is not None and truth in optimal_next(relation, copies),
                               False, None, "", choice.fallback, min(len(blockers(relation, t)) for t in copies), 0,
-                              truth_id=truth, target_visible=visible, target_found=found)
+                              truth_id=truth, target_visible=visible, target_found=found, clears=clears)
         where = None if percept is None else _centre(points, percept)
         operation.attempt = 0 if where is None else memory.attempts(where)
         if teleport:
             self._teleport(operation, truth, relation)
         else:
-            self._pick(operation, points, observation, percept, truth)
+            self._pick(operation, grasp, reason, truth)
         if not operation.success and where is not None:
             memory.failed(where)
         self._tidy()
         if frames is not None:
             mark = "optimal" if operation.optimal else "not optimal"
-            frames.append(_frame(observation, percepts, choice.index,
+            frames.append(_frame(observation, percepts, index,
                                  f"{step}: {label} ({mark}) -> {operation.lifted or 'nothing held'}"))
         return operation
 
-    def _pick(self, operation: Operation, points: np.ndarray, observation: Observation, percept: Percept,
-              truth: int | None) -> None:
-        """Grasp the object under ``percept`` with the arm; the outcome into ``operation``."""
-        grasp, operation.reason = self._grasp(points, observation, percept, operation.attempt)
+    def _room_for(self, points: np.ndarray, observation: Observation, percepts: list[Percept], index: int,
+                  memory: FailureMemory, clearing: int | None) -> tuple[int, GraspPose | None, str, str | None]:
+        """What to pick for the planner's choice ``percepts[index]``: ``(index, its grasp or
+        None, why none, None)``; or, when that grasp's open gripper would touch more than
+        ``clearing`` scene points (None: never), the first neighbour in its way
+        (:func:`~pipeline.grasping.clearing.obstructing`, at most :data:`CLEARING_TRIES`)
+        that nothing lies on (the perceived relation) and that has a collision-free grasp
+        itself: ``(its index, its grasp, "", the chosen label)``."""
+        grasp, reason = self._grasp(points, observation, percepts[index],
+                                    memory.attempts(_centre(points, percepts[index])))
+        if clearing is None or grasp is None or grasp.contacts <= clearing:
+            return index, grasp, reason, None
+        relation = perceived_relation([p.mask for p in percepts], points[..., 2], self.params.occlusion)
+        allowed = set(free(relation, range(len(percepts))))
+        for k in obstructing(points, percepts, index, grasp, self.params.gripper, allowed)[:CLEARING_TRIES]:
+            other, _ = self._grasp(points, observation, percepts[k], memory.attempts(_centre(points, percepts[k])))
+            if other is not None and other.contacts == 0:
+                return k, other, "", percepts[index].label
+        return index, grasp, reason, None
+
+    def _pick(self, operation: Operation, grasp: GraspPose | None, reason: str, truth: int | None) -> None:
+        """Execute ``grasp`` (None: no grasp was found, for ``reason``) on the object
+        ``truth`` with the arm; the outcome into ``operation``."""
+        operation.reason = reason
         if grasp is None:
             return
         operation.family, operation.contacts = grasp.family, grasp.contacts

@@ -29,8 +29,9 @@ tray) lies inside either finger's box or the palm's, at the opening the executor
 hand to (:func:`finger_opening`), grown by ``clearance``. In clutter there may be none:
 then candidates touching at most ``max_contact_points`` scene points (a finger brushing a
 neighbour's edge, which the fingers push aside) are kept too, ranked after every
-collision-free one. Among equals the best is the one nearest the object's centre, closing
-across the long axis, most antipodal, narrowest, deepest, upright.
+collision-free one, the fewest touched points first (at 94ef34c touching grasps held about
+half the picks under 50 points, 13 % above). Among equals the best is the one nearest the
+object's centre, closing across the long axis, most antipodal, narrowest, deepest, upright.
 
 Frames: world (z up, tray floor at z = ``floor_z``); the pose is the tool centre point
 (TCP) of a Panda hand: approach along ``approach`` (-z upright), fingers closing along
@@ -87,22 +88,37 @@ def gripper_collisions(scene: np.ndarray, centres: np.ndarray, closings: np.ndar
     Each finger is two boxes (the tip part, ``finger_thickness`` thick up to
     ``finger_step`` above the tip, then ``finger_upper_thickness`` up to the palm), with
     its inner face at :func:`finger_opening`; the palm is a third; all are grown by
-    ``clearance``, and a point in two boxes counts twice.
+    ``clearance``, and a point in two boxes counts twice (:func:`_boxes_hit`).
 
-    In the gripper's frame (x along closing, y across it, z up the fingers from the TCP)
-    every box is axis-aligned, so one projection of the scene a grasp serves all five
-    boxes. Points outside every grasp's reach are dropped first: in a bin most of the cloud
-    is tray floor under the tips."""
+    Points outside every grasp's reach are dropped first: in a bin most of the cloud is
+    tray floor under the tips."""
     if approaches is None:
         approaches = np.broadcast_to(_DOWN, centres.shape)
     clearance = params.clearance_mm * MM
-    z_tip = -params.tip_below_tcp_mm * MM
     openings = np.asarray(finger_opening(widths, params), dtype=float)                 # [K]
     thickest = max(params.finger_thickness_mm, params.finger_upper_thickness_mm) * MM
     reach = np.linalg.norm([max(PALM[0] / 2, float(openings.max()) + clearance + thickest),
                             max(PALM[1] / 2, params.finger_width_mm * MM / 2 + clearance),
-                            FINGER_LENGTH + PALM[2] - z_tip]) + 1e-6
+                            FINGER_LENGTH + PALM[2] + params.tip_below_tcp_mm * MM]) + 1e-6
     scene = scene[((scene >= centres.min(axis=0) - reach) & (scene <= centres.max(axis=0) + reach)).all(axis=1)]
+    return _boxes_hit(scene, centres, closings, openings, approaches, params).sum(axis=1)
+
+
+def touched(scene: np.ndarray, grasp: GraspPose, params: GripperParams) -> np.ndarray:
+    """Which scene points (N, 3) lie inside ``grasp``'s open gripper -> (N,) bool: the
+    boxes of :func:`gripper_collisions`, point by point (what its fingers would push)."""
+    openings = np.atleast_1d(np.asarray(finger_opening(grasp.width, params), dtype=float))
+    return _boxes_hit(scene, grasp.centre[None], grasp.closing[None], openings, grasp.approach[None], params)[0] > 0
+
+
+def _boxes_hit(scene: np.ndarray, centres: np.ndarray, closings: np.ndarray, openings: np.ndarray,
+               approaches: np.ndarray, params: GripperParams) -> np.ndarray:
+    """In how many of the open gripper's five boxes each of N scene points lies, for K
+    grasps whose fingers' inner faces stand ``openings`` (K,) from the TCP -> (K, N) ints.
+    In the gripper's frame (x along closing, y across it, z up the fingers from the TCP)
+    every box is axis-aligned, so one projection of the scene a grasp serves all five."""
+    clearance = params.clearance_mm * MM
+    z_tip = -params.tip_below_tcp_mm * MM
     ups = -approaches                                                            # [K, 3]
     acrosses = np.cross(ups, closings)                                           # [K, 3]
     rel = scene[None, :, :] - centres[:, None, :]                                # [K, N, 3]
@@ -111,16 +127,16 @@ def gripper_collisions(scene: np.ndarray, centres: np.ndarray, closings: np.ndar
     z = np.einsum("knd,kd->kn", rel, ups)
     step = params.finger_step_mm * MM
     half_width = params.finger_width_mm * MM / 2 + clearance
-    counts = np.zeros(len(centres), dtype=np.int64)
+    hits = np.zeros(x.shape, dtype=np.int64)
     for thickness, z0, z1 in ((params.finger_thickness_mm * MM, z_tip, z_tip + step),
                               (params.finger_upper_thickness_mm * MM, z_tip + step, z_tip + FINGER_LENGTH)):
         in_band = (y <= half_width) & (np.abs(z - (z0 + z1) / 2) <= (z1 - z0) / 2)
         offset = (openings + thickness / 2)[:, None]                             # [K, 1]
         for side in (-1.0, 1.0):
-            counts += (in_band & (np.abs(x - side * offset) <= thickness / 2 + clearance)).sum(axis=1)
+            hits += in_band & (np.abs(x - side * offset) <= thickness / 2 + clearance)
     palm_z = z_tip + FINGER_LENGTH + PALM[2] / 2
-    counts += ((np.abs(x) <= PALM[0] / 2) & (y <= PALM[1] / 2) & (np.abs(z - palm_z) <= PALM[2] / 2)).sum(axis=1)
-    return counts
+    hits += (np.abs(x) <= PALM[0] / 2) & (y <= PALM[1] / 2) & (np.abs(z - palm_z) <= PALM[2] / 2)
+    return hits
 
 
 def contact_normal(points_xy: np.ndarray, contact: np.ndarray) -> np.ndarray | None:
@@ -186,9 +202,9 @@ def plan_grasp(points: np.ndarray, scene: np.ndarray, params: GripperParams, flo
 
 def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParams, floor_z: float = 0.0,
                      enough: int = 8) -> list[GraspPose]:
-    """Antipodal candidate grasps of ``points`` within the contact tolerance, collision-free
-    ones first, each group best (lowest score) first; the search stops once every family
-    has ``enough`` collision-free candidates."""
+    """Antipodal candidate grasps of ``points`` within the contact tolerance: collision-free
+    ones first, then the fewest touched scene points first, equals best (lowest score)
+    first; the search stops once every family has ``enough`` collision-free candidates."""
     if len(points) < 10:
         return []
     xy = points[:, :2]
@@ -264,7 +280,7 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
                 free[grasp.family] += n == 0
         if min(free.values()) >= enough:
             break
-    return sorted(kept, key=lambda g: (g.contacts > 0, g.score))
+    return sorted(kept, key=lambda g: (g.contacts, g.score))
 
 
 def shortlist(ranked: list[GraspPose], per_family: int) -> list[GraspPose]:

@@ -10,6 +10,8 @@ every grasp operation and target of its episodes (DESIGN.md):
 - ``avg_steps_all``: over every target, one not reached counted at the budget
   (``max_grasps_per_target``), so a planner that gives up early cannot look better;
 - ``grasp_success``: operations whose chosen object was then held / all operations;
+- ``clearing``: operations that picked a neighbour in the way of the planner's choice's
+  grasp instead of it (:mod:`pipeline.grasping.clearing`) / all operations;
 - ``target_success``: targets reached / all targets;
 - ``target_recall``: operations whose frame showed a copy of the target (the simulator's
   segmentation) and whose percepts named one / operations whose frame showed one: what the
@@ -98,6 +100,7 @@ def summarise_episodes(records: list[dict], budget: int | None = None) -> dict:
     _with_mean(out, "avg_steps_all", [[s if reached else r.get("budget", budget) for s, reached
                                        in zip(r["steps"], r["reached"], strict=True)] for r in records])
     _with_rate(out, "grasp_success", sum(o["success"] for o in operations), len(operations))
+    _with_rate(out, "clearing", sum(bool(o.get("clears")) for o in operations), len(operations))
     _with_rate(out, "target_success", sum(reached for _, reached, _ in targets), len(targets))
     visible = [o for o in operations if o.get("target_visible")]
     _with_rate(out, "target_recall", sum(bool(o.get("target_found")) for o in visible), len(visible))

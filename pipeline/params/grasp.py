@@ -84,6 +84,8 @@ class GraspParams(Section):
     product_prior: bool               # the detector names masks among the case's product family's classes only
     max_grasps_per_target: Annotated[int, Field(ge=1)]   # grasps a target may take before it is not reached
     max_attempts_per_object: Annotated[int, Field(ge=1)]  # failed picks at one spot before giving it up
+    clear_above_contacts: Annotated[int, Field(ge=0)] | None   # pick a free neighbour first when the chosen
+                                       # object's grasp would touch more scene points than this (null: never)
     isolated_poses: Annotated[int, Field(ge=0)]   # the isolated-grasp benchmark: rest poses a class alone (0: off)
     clutter_picks: Annotated[int, Field(ge=0)] | None   # the in-clutter benchmark: free objects of a class in the
                                        # test scenes picked once each (0: off; null: every free object)

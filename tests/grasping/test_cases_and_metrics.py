@@ -127,6 +127,17 @@ def test_decision_opr_counts_each_spots_first_pick_only():
     assert m["decisions"] == 3 and m["opr_decision"] == round(2 / 3, 4) and m["opr"] == 0.75
 
 
+def test_clearing_picks_count_apart_and_as_not_optimal():
+    # a neighbour in the way of the target's grasp picked first (not optimal), then the target
+    clearing = {**operation(False, True), "clears": "Valve_Body"}
+    episode = {"kind": "single", "reached": [True], "steps": [2], "optimal_steps": [1], "budget": 8,
+               "operations": [clearing, operation(True, True)]}
+    m = summarise_episodes([episode])
+    assert m["clearing"] == 0.5 and m["clearing_ci95"] == wilson(1, 2)
+    assert m["opr"] == 0.5 and m["grasp_success"] == 1.0
+    assert summarise_episodes([{**episode, "operations": [operation(True, True)]}])["clearing"] == 0.0
+
+
 def test_every_failure_is_tallied_once_by_what_went_wrong():
     cases = {"blocked": operation(False, False, reason="no collision-free grasp"),
              "unreachable": operation(False, False, reason="no path down to the grasp"),
