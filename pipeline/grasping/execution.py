@@ -12,6 +12,7 @@ itself was collision-checked against the scene cloud (``grasp_pose``).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import dataclasses
 import io
 from dataclasses import dataclass
@@ -27,6 +28,18 @@ PRE_GRASP_M = 0.08     # above the grasp, along the approach
 REFINE_STEPS = 8      # control steps at the grasp pose before closing (millimetre parts need the precision)
 HOLD_MARGIN_M = 0.02      # a held object's centre of mass is at least this far above the tray walls
 FINGER_RANGE_M = (-0.01, 0.04)   # ManiSkill's Panda gripper action -1..1 maps to these finger positions
+IK_SEED = 1            # the C library's rand() seed for mplib's IK restarts, every executor (episode) alike
+IK_RESTARTS = 4        # IK starts (the current joints, then random ones) for a reachability test ...
+IK_RESTARTS_WIDE = 16  # ... and when no candidate passed with those (a thin ring's floor pinch often needs more)
+
+
+def _seed_ik_restarts(seed: int) -> None:
+    """mplib's IK draws its random restart configurations from the C library's ``rand()``
+    (pinocchio's ``randomConfiguration``), one process-wide generator that every IK call
+    advances. Seeded when an episode's executor is built, which grasps pass the reachability
+    test no longer depends on the episodes the process ran before. (RRT-Connect, the fallback
+    motion, samples from OMPL's own generator, which mplib does not let us seed.)"""
+    ctypes.CDLL(None).srand(seed)
 
 
 @dataclass(frozen=True)
@@ -55,6 +68,7 @@ class Executor:
 
         self.env = env
         self.base = env.unwrapped
+        _seed_ik_restarts(IK_SEED)
         with contextlib.redirect_stdout(io.StringIO()):
             self.solver = PandaArmMotionPlanningSolver(env, debug=False, vis=False,
                                                        base_pose=self.base.agent.robot.pose,
@@ -110,11 +124,12 @@ class Executor:
         low, high = FINGER_RANGE_M
         return float(np.clip(2 * (position - low) / (high - low) - 1, -1, 1))
 
-    def reachable(self, grasp: GraspPose) -> GraspPose | None:
+    def reachable(self, grasp: GraspPose, restarts: int = IK_RESTARTS) -> GraspPose | None:
         """``grasp`` or its twin closing the other way round (the same grasp for two
         fingers, the hand turned half a turn: one of them may be outside the wrist's joint
-        range), whichever has collision-free IK solutions at the grasp and above it; None
-        when neither has. A cheap test that saves running a pick doomed to "no path"."""
+        range), whichever has collision-free IK solutions at the grasp and above it, from
+        ``restarts`` IK starts; None when neither has. A cheap test that saves running a
+        pick doomed to "no path"."""
         planner = self.solver.planner
         qpos = self.base.agent.robot.get_qpos().cpu().numpy()[0].copy()
         qpos[7:9] = self._preshape(grasp)
@@ -123,7 +138,7 @@ class Executor:
             ok = True
             for p in (grasp.centre - PRE_GRASP_M * grasp.approach, grasp.centre):
                 goal = planner.transform_goal_to_wrt_base(np.concatenate([p, pose.q]))
-                status, solutions = planner.IK(goal, qpos, n_init_qpos=4)
+                status, solutions = planner.IK(goal, qpos, n_init_qpos=restarts)
                 if status != "Success" or not solutions:
                     ok = False
                     break

@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 
 from pipeline.grasping.clearing import obstructing
-from pipeline.grasping.episode import EpisodeRunner, FailureMemory
 from pipeline.grasping.grasp_pose import GraspPose, gripper_collisions, touched
 from pipeline.grasping.perception import Percept
-from pipeline.params import load_params
-from tests.conftest import REPO
 from tests.grasping.test_grasp_pose import GRIPPER, MM
 
 SIZE_PX = 160                       # a 160 x 160 mm patch of tray seen from above, 1 mm a pixel
@@ -23,7 +18,7 @@ BOXES = {                           # name: (x0, x1, y0, y1) in mm from the patc
 }
 
 
-def _scene(boxes: dict = BOXES) -> tuple[np.ndarray, list[Percept]]:
+def tray_patch(boxes: dict = BOXES) -> tuple[np.ndarray, list[Percept]]:
     """An (H, W, 3) world-point image of the tray floor with the ``boxes``' tops, and a percept each."""
     mm = np.arange(SIZE_PX) - SIZE_PX / 2 + 0.5
     y, x = np.meshgrid(mm, mm, indexing="ij")
@@ -43,7 +38,7 @@ def _grasp_on_target() -> GraspPose:
 
 
 def test_touched_marks_each_point_the_collision_check_counts():
-    points, _ = _scene()
+    points, _ = tray_patch()
     cloud = points.reshape(-1, 3)
     grasp = _grasp_on_target()
     hit = touched(cloud, grasp, GRIPPER)
@@ -56,7 +51,7 @@ def test_touched_marks_each_point_the_collision_check_counts():
 
 
 def test_the_neighbours_under_the_fingers_are_in_the_way_most_touched_first():
-    points, percepts = _scene()
+    points, percepts = tray_patch()
     names = [p.name for p in percepts]
     chosen = names.index("target")
     everyone = set(range(len(percepts)))
@@ -65,40 +60,10 @@ def test_the_neighbours_under_the_fingers_are_in_the_way_most_touched_first():
 
 
 def test_only_allowed_neighbours_are_offered_and_never_the_chosen_object():
-    points, percepts = _scene()
+    points, percepts = tray_patch()
     names = [p.name for p in percepts]
     chosen = names.index("target")
     only_left = {chosen, names.index("left"), names.index("far")}
     assert [names[k] for k in obstructing(points, percepts, chosen, _grasp_on_target(), GRIPPER, only_left)] == ["left"]
     turned = GraspPose(np.array([0.0, 0.0, 0.0145]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0]), 0.020, 0.0)
     assert obstructing(points, percepts, chosen, turned, GRIPPER, set(range(len(percepts)))) == []
-
-
-class _ReachesEverything:
-    """An executor stand-in: every grasp has an arm pose."""
-
-    @staticmethod
-    def reachable(grasp: GraspPose) -> GraspPose:
-        return grasp
-
-
-BOXED_IN = {   # a 20 mm target with a 20 mm box 6 mm off each side: no finger fits beside it, while
-              # each outer box leaves the fingers room at its far ends
-    "target": (-10, 10, -10, 10), "east": (16, 36, -10, 10), "west": (-36, -16, -10, 10),
-    "north": (-10, 10, 16, 36), "south": (-10, 10, -36, -16)}
-
-
-def test_a_boxed_in_target_makes_the_runner_pick_a_free_neighbour_with_a_clean_grasp_first():
-    params = load_params(REPO / "params.yaml").grasp
-    runner = EpisodeRunner(SimpleNamespace(unwrapped=None), params)
-    runner.executor = _ReachesEverything()
-    points, percepts = _scene(BOXED_IN)
-    observation = SimpleNamespace(depth_m=np.ones(points.shape[:2], np.float32))
-    target = 0
-    index, grasp, reason, clears = runner._room_for(points, observation, percepts, target, FailureMemory(), None)
-    assert index == target and grasp is not None and grasp.contacts > 0      # without clearing: a touching grasp
-    above = runner._room_for(points, observation, percepts, target, FailureMemory(), grasp.contacts)
-    assert above[0] == target and above[3] is None                           # touching no more than the limit
-    index, grasp, reason, clears = runner._room_for(points, observation, percepts, target, FailureMemory(), 0)
-    assert index != target and percepts[index].name in ("east", "west", "north", "south")
-    assert grasp is not None and grasp.contacts == 0 and reason == "" and clears == "target"

@@ -82,6 +82,19 @@ def test_a_tilted_grasp_reaches_lifts_and_places_a_lone_object(env):
     assert outcome.lifted == 0 and outcome.held_at_close
 
 
+def test_every_executor_draws_the_same_ik_restarts_whatever_ran_before(env):
+    # mplib's IK takes its random restarts from the C library's rand(), which every IK call
+    # advances: unseeded, which grasps passed the reachability test depended on the episodes
+    # the process had run before
+    params = load_params(REPO / "params.yaml").grasp
+    env.reset(seed=0, options={"reconfigure": True, "scene": lone("Valve_Body", 0.03)})
+    model = Executor(env, params.place_xyz_m, params.lift_m, params.gripper).solver.planner.pinocchio_model
+    first = [model.get_random_configuration() for _ in range(3)]
+    model.get_random_configuration()
+    model = Executor(env, params.place_xyz_m, params.lift_m, params.gripper).solver.planner.pinocchio_model
+    assert np.array_equal([model.get_random_configuration() for _ in range(3)], first)
+
+
 def test_a_clutter_case_takes_one_pick_at_its_own_object(env):
     params = load_params(REPO / "params.yaml").grasp
     scene = lone("Valve_Body", 0.03, [{"object": 1, "class_id": 1, "name": "Beaker",
