@@ -25,7 +25,7 @@ import torch
 
 from pipeline.grasping.cases import PLANNING_KINDS, PlanningCase
 from pipeline.grasping.clearing import obstructing
-from pipeline.grasping.execution import IK_RESTARTS, IK_RESTARTS_WIDE, Executor
+from pipeline.grasping.execution import Executor
 from pipeline.grasping.grasp_pose import GraspPose, by_family, grasp_candidates, shortlist
 from pipeline.grasping.metrics import DROPPED
 from pipeline.grasping.occlusion import blockers, free, optimal_next, perceived_relation
@@ -330,8 +330,7 @@ class EpisodeRunner:
                attempt: int) -> tuple[GraspPose | None, str]:
         """The grasp for the ``attempt``-th pick of this object (0: the best reachable one; a
         retry on the same object moves to another grasp family, :func:`by_family`), or
-        None and why not. Reachability is tested with a few IK restarts, and with many
-        when none passed (IK's random restarts can all miss a narrow set of arm poses)."""
+        None and why not."""
         valid = observation.depth_m > 0
         mine = percept.mask & valid
         # the floor itself is not an obstacle (fingertips may touch it), the walls are
@@ -339,9 +338,5 @@ class EpisodeRunner:
         ranked = grasp_candidates(points[mine], points[others][::4], self.params.gripper, enough=REACH_CHECKS)
         if not ranked:
             return None, "no collision-free grasp"
-        short = shortlist(ranked, REACH_CHECKS)
-        for restarts in (IK_RESTARTS, IK_RESTARTS_WIDE):
-            reached = [r for r in (self.executor.reachable(g, restarts) for g in short) if r is not None]
-            if reached:
-                return by_family(reached, attempt), ""
-        return None, "no reachable grasp"
+        ranked = [r for r in map(self.executor.reachable, shortlist(ranked, REACH_CHECKS)) if r is not None]
+        return (by_family(ranked, attempt), "") if ranked else (None, "no reachable grasp")

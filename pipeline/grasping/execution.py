@@ -29,8 +29,7 @@ REFINE_STEPS = 8      # control steps at the grasp pose before closing (millimet
 HOLD_MARGIN_M = 0.02      # a held object's centre of mass is at least this far above the tray walls
 FINGER_RANGE_M = (-0.01, 0.04)   # ManiSkill's Panda gripper action -1..1 maps to these finger positions
 IK_SEED = 1            # the C library's rand() seed for mplib's IK restarts, every executor (episode) alike
-IK_RESTARTS = 4        # IK starts (the current joints, then random ones) for a reachability test ...
-IK_RESTARTS_WIDE = 16  # ... and when no candidate passed with those (a thin ring's floor pinch often needs more)
+IK_RESTARTS = 4        # IK starts (the current joints, then random ones) for a reachability test
 
 
 def _seed_ik_restarts(seed: int) -> None:
@@ -124,12 +123,12 @@ class Executor:
         low, high = FINGER_RANGE_M
         return float(np.clip(2 * (position - low) / (high - low) - 1, -1, 1))
 
-    def reachable(self, grasp: GraspPose, restarts: int = IK_RESTARTS) -> GraspPose | None:
+    def reachable(self, grasp: GraspPose) -> GraspPose | None:
         """``grasp`` or its twin closing the other way round (the same grasp for two
         fingers, the hand turned half a turn: one of them may be outside the wrist's joint
         range), whichever has collision-free IK solutions at the grasp and above it, from
-        ``restarts`` IK starts; None when neither has. A cheap test that saves running a
-        pick doomed to "no path"."""
+        :data:`IK_RESTARTS` IK starts; None when neither has. A cheap test that saves
+        running a pick doomed to "no path"."""
         planner = self.solver.planner
         qpos = self.base.agent.robot.get_qpos().cpu().numpy()[0].copy()
         qpos[7:9] = self._preshape(grasp)
@@ -138,7 +137,7 @@ class Executor:
             ok = True
             for p in (grasp.centre - PRE_GRASP_M * grasp.approach, grasp.centre):
                 goal = planner.transform_goal_to_wrt_base(np.concatenate([p, pose.q]))
-                status, solutions = planner.IK(goal, qpos, n_init_qpos=restarts)
+                status, solutions = planner.IK(goal, qpos, n_init_qpos=IK_RESTARTS)
                 if status != "Success" or not solutions:
                     ok = False
                     break

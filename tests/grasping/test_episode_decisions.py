@@ -1,5 +1,5 @@
-"""The episode runner's grasp decisions without a simulator: clearing a neighbour out of a
-grasp's way, and the reachability test's wider IK search (an executor stand-in)."""
+"""The episode runner's grasp decisions without a simulator (an executor stand-in): clearing
+a neighbour out of a grasp's way."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ from types import SimpleNamespace
 import numpy as np
 
 from pipeline.grasping.episode import EpisodeRunner, FailureMemory
-from pipeline.grasping.execution import IK_RESTARTS, IK_RESTARTS_WIDE
 from pipeline.grasping.grasp_pose import GraspPose
 from pipeline.params import load_params
 from tests.conftest import REPO
@@ -18,19 +17,14 @@ BOXED_IN = {   # a 20 mm target with a 20 mm box 6 mm off each side: no finger f
                # each outer box leaves the fingers room at its far ends
     "target": (-10, 10, -10, 10), "east": (16, 36, -10, 10), "west": (-36, -16, -10, 10),
     "north": (-10, 10, 16, 36), "south": (-10, 10, -36, -16)}
-ALONE = {"target": (-10, 10, -10, 10)}
 
 
 class _Executor:
-    """Every grasp has an arm pose once IK gets ``restarts_needed`` starts; the calls are kept."""
+    """Every grasp has an arm pose."""
 
-    def __init__(self, restarts_needed: int = 1):
-        self.restarts_needed = restarts_needed
-        self.calls: list[int] = []
-
-    def reachable(self, grasp: GraspPose, restarts: int = IK_RESTARTS) -> GraspPose | None:
-        self.calls.append(restarts)
-        return grasp if restarts >= self.restarts_needed else None
+    @staticmethod
+    def reachable(grasp: GraspPose) -> GraspPose:
+        return grasp
 
 
 def _runner(executor: _Executor) -> EpisodeRunner:
@@ -54,16 +48,3 @@ def test_a_boxed_in_target_makes_the_runner_pick_a_free_neighbour_with_a_clean_g
     index, grasp, reason, clears = runner._room_for(points, observation, percepts, target, FailureMemory(), 0)
     assert index != target and percepts[index].name in ("east", "west", "north", "south")
     assert grasp is not None and grasp.contacts == 0 and reason == "" and clears == "target"
-
-
-def test_reachability_is_tested_again_with_more_ik_restarts_only_when_nothing_passed():
-    points, percepts = tray_patch(ALONE)
-    executor = _Executor(restarts_needed=IK_RESTARTS_WIDE)
-    grasp, reason = _runner(executor)._grasp(points, _observation(points), percepts[0], 0)
-    assert grasp is not None and reason == ""
-    assert set(executor.calls) == {IK_RESTARTS, IK_RESTARTS_WIDE}
-    executor = _Executor(restarts_needed=IK_RESTARTS)
-    assert _runner(executor)._grasp(points, _observation(points), percepts[0], 0)[0] is not None
-    assert set(executor.calls) == {IK_RESTARTS}
-    executor = _Executor(restarts_needed=IK_RESTARTS_WIDE + 1)
-    assert _runner(executor)._grasp(points, _observation(points), percepts[0], 0) == (None, "no reachable grasp")
