@@ -335,8 +335,9 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   clear_above_contacts: 50   # when the chosen object's best grasp would touch more scene points than this (its open
                              # gripper pushing a neighbour), pick the neighbour in the way first if nothing lies on
                              # it and it has a collision-free grasp (pipeline/grasping/clearing.py); null: never.
-                             # At 94ef34c touching grasps held 18 % of planning picks (under 50 points ~50 %, above
-                             # 13 %), collision-free ones 84 %; planning cases, physical executor only
+                             # At 94ef34c touching grasps held 18 % of planning picks, collision-free ones 84 %
+                             # (every physical pick: 5 of 10 touching under 50 points, 23 of 160 above); planning
+                             # cases, physical executor only
   isolated_poses: 1          # the grasp benchmark beside the episodes: every class of the test scenes the planning
                              # cases run in (their products') alone in the tray at up to this many of its rest poses
                              # there (lying on the floor only; seeded order), picked by the geometric planner from

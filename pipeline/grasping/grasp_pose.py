@@ -29,8 +29,8 @@ tray) lies inside either finger's box or the palm's, at the opening the executor
 hand to (:func:`finger_opening`), grown by ``clearance``. In clutter there may be none:
 then candidates touching at most ``max_contact_points`` scene points (a finger brushing a
 neighbour's edge, which the fingers push aside) are kept too, ranked after every
-collision-free one, the fewest touched points first (at 94ef34c touching grasps held about
-half the picks under 50 points, 13 % above). Among equals the best is the one nearest the
+collision-free one, the fewest touched points first (at 94ef34c touching grasps held 5 of
+10 picks under 50 points, 23 of 160 above). Among equals the best is the one nearest the
 object's centre, closing across the long axis, most antipodal, narrowest, deepest, upright.
 
 Frames: world (z up, tray floor at z = ``floor_z``); the pose is the tool centre point
