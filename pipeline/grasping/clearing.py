@@ -1,13 +1,13 @@
-"""Making room for a grasp: when every grasp of the chosen object would push a neighbour
-(its open gripper touches other objects' points), the robot first picks the neighbour in
-the way, if it can be picked cleanly.
+"""Making room for a grasp: when the grasp chosen for an object would push a neighbour (its
+open gripper touches more than ``grasp.clear_above_contacts`` of the other objects'
+points), the robot first picks the neighbour in the way, if that one can be picked cleanly.
 
 Why: in the grasp loop a grasp whose open gripper touches a neighbour rarely holds. At
 94ef34c (``reports/grasp/episodes.json``, the physical planning episodes' picks)
 collision-free picks held 84 % (148 of 177) and touching ones 18 % (23 of 127); in the
 in-clutter benchmark 86 % (31 of 36) and 12 % (5 of 43). The finger lands on the
-neighbour or pushes the part away before closing. A neighbour that lies free beside the object is
-usually a clean pick itself, and once it is gone the object's grasp is collision-free.
+neighbour or pushes the part away before closing. A neighbour lying free beside the object
+is usually a clean pick itself, and once it is gone the object's grasp is collision-free.
 
 A clearing pick is not on the paper's optimal removal plan (the neighbour does not lie on
 the target), so it counts against OPR as any other detour does; the episode records it
