@@ -17,6 +17,7 @@ choice is optimal (it may remove an object no percept shows).
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import cv2
@@ -204,14 +205,15 @@ class EpisodeRunner:
         clearing = self.params.clear_above_contacts if case.kind in PLANNING_KINDS and executor == "physical" else None
         result = EpisodeResult(case.id, case.kind, annotation["scene"], planner.name, perception, executor,
                                budget, list(case.targets))
-        for target in case.targets:
+        for n, target in enumerate(case.targets):
             self._tidy()
             copies = self._copies(target)
             result.optimal_steps.append(min((len(blockers(self.base.support(), t)) + 1 for t in copies), default=0))
             steps, reached = 0, False
             while steps < budget and not reached and self._copies(target):
                 operation = self._operation(target, planner, perception, executor == "teleport", memory,
-                                            result.frames if frames else None, steps + 1, clearing)
+                                            result.frames if frames else None, steps + 1, clearing,
+                                            set(case.targets[n + 1:]) - {target})
                 if operation is None:
                     break                       # the planner sees nothing to pick
                 steps += 1
@@ -228,11 +230,12 @@ class EpisodeRunner:
         return [k for k in self.base.in_scene if self.base.names[k] == target]
 
     def _operation(self, target: str, planner: Planner, perception: str, teleport: bool, memory: FailureMemory,
-                   frames: list | None, step: int, clearing: int | None = None) -> Operation | None:
+                   frames: list | None, step: int, clearing: int | None = None,
+                   later: Collection[str] = ()) -> Operation | None:
         """Perceive, choose, grasp and execute once (``teleport``: remove the chosen object
         without a grasp; ``clearing``: a neighbour in the way of the chosen object's grasp may
-        be picked first when it touches more scene points than this, :meth:`_room_for`); None
-        when the planner has no choice."""
+        be picked first when it touches more scene points than this, but never one of the
+        ``later`` targets' classes, :meth:`_room_for`); None when the planner has no choice."""
         observation = capture(self.env)
         points = observation.points()
         seen = self._percepts(observation, perception, target)
@@ -248,7 +251,8 @@ class EpisodeRunner:
             return None
         index, grasp, reason, clears = choice.index, None, "", None
         if not teleport and index is not None:
-            index, grasp, reason, clears = self._room_for(points, observation, percepts, index, memory, clearing)
+            index, grasp, reason, clears = self._room_for(points, observation, percepts, index, memory, clearing,
+                                                          later)
         percept = None if index is None else percepts[index]
         truth = choice.object if percept is None else percept.truth
         label = f"{self.base.names[truth]} (unseen)" if percept is None else percept.label
@@ -272,19 +276,21 @@ class EpisodeRunner:
         return operation
 
     def _room_for(self, points: np.ndarray, observation: Observation, percepts: list[Percept], index: int,
-                  memory: FailureMemory, clearing: int | None) -> tuple[int, GraspPose | None, str, str | None]:
+                  memory: FailureMemory, clearing: int | None,
+                  later: Collection[str] = ()) -> tuple[int, GraspPose | None, str, str | None]:
         """What to pick for the planner's choice ``percepts[index]``: ``(index, its grasp or
         None, why none, None)``; or, when that grasp's open gripper would touch more than
         ``clearing`` scene points (None: never), the first neighbour in its way
         (:func:`~pipeline.grasping.clearing.obstructing`, at most :data:`CLEARING_TRIES`)
-        that nothing lies on (the perceived relation) and that has a collision-free grasp
-        itself: ``(its index, its grasp, "", the chosen label)``."""
+        that nothing lies on (the perceived relation), that is not of a class in ``later``
+        (a target the case picks after this one stays in the tray for its turn) and that has
+        a collision-free grasp itself: ``(its index, its grasp, "", the chosen label)``."""
         grasp, reason = self._grasp(points, observation, percepts[index],
                                     memory.attempts(_centre(points, percepts[index])))
         if clearing is None or grasp is None or grasp.contacts <= clearing:
             return index, grasp, reason, None
         relation = perceived_relation([p.mask for p in percepts], points[..., 2], self.params.occlusion)
-        allowed = set(free(relation, range(len(percepts))))
+        allowed = {k for k in free(relation, range(len(percepts))) if percepts[k].name not in later}
         for k in obstructing(points, percepts, index, grasp, self.params.gripper, allowed)[:CLEARING_TRIES]:
             other, _ = self._grasp(points, observation, percepts[k], memory.attempts(_centre(points, percepts[k])))
             if other is not None and other.contacts == 0:

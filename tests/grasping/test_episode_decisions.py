@@ -48,3 +48,14 @@ def test_a_boxed_in_target_makes_the_runner_pick_a_free_neighbour_with_a_clean_g
     index, grasp, reason, clears = runner._room_for(points, observation, percepts, target, FailureMemory(), 0)
     assert index != target and percepts[index].name in ("east", "west", "north", "south")
     assert grasp is not None and grasp.contacts == 0 and reason == "" and clears == "target"
+
+
+def test_clearing_leaves_the_cases_later_targets_in_the_tray_for_their_turn():
+    runner = _runner(_Executor())
+    points, percepts = tray_patch(BOXED_IN)
+    observation, target, memory = _observation(points), 0, FailureMemory()
+    index, _, _, clears = runner._room_for(points, observation, percepts, target, memory, 0, {"east", "west", "north"})
+    assert percepts[index].name == "south" and clears == "target"
+    index, grasp, _, clears = runner._room_for(points, observation, percepts, target, memory, 0,
+                                               {"east", "west", "north", "south"})
+    assert index == target and clears is None and grasp.contacts > 0
