@@ -176,7 +176,10 @@ def test_data_stages_reproduce_the_committed_lock_and_a_second_repro_does_nothin
         return {s: stages[s].get(key) for s in DATA_STAGES}
 
     committed_params, committed_outs = entries(clone / "dvc.lock", "params"), entries(clone / "dvc.lock", "outs")
-    first = run(["dvc", "repro", "--no-run-cache", "qa"], clone)       # really run, not restored
+    # really run, not restored: --no-run-cache alone still checks a stage's outputs out of the
+    # session's cache when its lock entry matches (the tiny-profile scenario, run first in one
+    # process by `make test-e2e`, leaves ingest's outputs there)
+    first = run(["dvc", "repro", "--force", "--no-run-cache", "qa"], clone)
     assert all(f"Running stage '{s}'" in first.stdout for s in DATA_STAGES)
     assert (clone / "data" / "graphs" / "CV01S.json").is_file()
     assert (clone / "data" / "qa" / "train.json").is_file()
