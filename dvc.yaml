@@ -838,6 +838,7 @@ stages:
       - pipeline/vision/catalogue.py
       - pipeline/vision/classifier.py
       - pipeline/vision/crops.py
+      - pipeline/vision/depth_proposals.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_base.py
       - pipeline/vision/detector_flow.py
@@ -892,6 +893,7 @@ stages:
       - pipeline/vision/catalogue.py
       - pipeline/vision/classifier.py
       - pipeline/vision/crops.py
+      - pipeline/vision/depth_proposals.py
       - pipeline/vision/detector.py
       - pipeline/vision/detector_base.py
       - pipeline/vision/enhance.py

@@ -305,6 +305,16 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
     lr: 0.003                # peak of the one-cycle schedule (AdamW)
     first_stage_masks: true  # also train on the first stage's own masks of the train split (confidence >= 0.1,
                              # IoU >= 0.5 with a true mask, whose class they take), not only on the true masks
+  depth_proposals:           # two_stage: masks found in the depth frame too (pipeline/vision/depth_proposals.py):
+                             # what stands above the tray floor, cut where the depth jumps
+    enabled: true            # false: the YOLO network's masks only
+    floor_tolerance_mm: 1.0  # a pixel this close to the floor's fitted plane is floor (stored depth is whole mm)
+    min_height_mm: 1.0       # higher than this above the floor: an object's pixel (O-ring cords are 1.5-2.5 mm)
+    jump_mm: 3.0             # a depth step this large between neighbouring pixels separates two objects
+    close_px: 3              # gaps this wide are closed (a spring's coils; 5 merges neighbours)
+    min_pixels: 20           # smaller regions are dropped
+    objectness: 0.5          # a proposal's confidence: YOLO masks more confident than this win an overlap
+    overlap_iou: 0.5         # a proposal and a YOLO mask this alike (mask IoU) are one object
 
 grasp:                       # stage grasp: QA answers -> grasp plans run by a Panda in ManiSkill
   robot: panda               # ships with ManiSkill; the paper's UR3 + Robotiq 2F-85 is not offline-loadable with

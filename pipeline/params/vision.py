@@ -104,6 +104,19 @@ class ClassifierParams(Section):
                                        # to a true mask), not only on the true masks
 
 
+class DepthProposalParams(Section):
+    """The two-stage detector's masks from the depth frame (:mod:`pipeline.vision.depth_proposals`)."""
+
+    enabled: bool                      # false: the YOLO network's masks only
+    floor_tolerance_mm: Annotated[float, Field(gt=0)]   # a pixel this close to the floor's plane is floor
+    min_height_mm: Annotated[float, Field(ge=0)]        # a pixel higher than this above the floor is an object's
+    jump_mm: Annotated[float, Field(gt=0)]              # a depth step this large between neighbours cuts a region
+    close_px: Annotated[int, Field(ge=0)]               # gaps this wide are closed (0 or 1: none)
+    min_pixels: Annotated[int, Field(ge=1)]             # smaller regions are dropped
+    objectness: Annotated[float, Field(gt=0, le=1)]     # a proposal's confidence, against the YOLO masks'
+    overlap_iou: Annotated[float, Field(gt=0, le=1)]    # a proposal and a YOLO mask this alike are one object
+
+
 class DetectorParams(Section):
     design: Literal[DESIGNS]           # one_stage: YOLO names the masks | two_stage: class-agnostic YOLO masks,
                                        # named by the part classifier
@@ -126,6 +139,7 @@ class DetectorParams(Section):
     init: Literal[INITS]               # scratch: from the yaml (or weights) | base: from the promoted detector
     base: DetectorBaseParams
     classifier: ClassifierParams       # two_stage only
+    depth_proposals: DepthProposalParams   # two_stage only
 
     @model_validator(mode="after")
     def _one_start(self) -> DetectorParams:

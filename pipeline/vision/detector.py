@@ -22,10 +22,11 @@ from typing import Any
 import numpy as np
 
 from pipeline.errors import AssemMateError
-from pipeline.params.vision import DetectorParams
+from pipeline.params.vision import DepthProposalParams, DetectorParams
 from pipeline.progress import Progress
 from pipeline.vision.box_masks import box_mask_predictor
 from pipeline.vision.catalogue import ObjectClass
+from pipeline.vision.depth_proposals import depth_proposals, with_proposals
 from pipeline.vision.detector_base import from_base_trainer, load_detector_base
 from pipeline.vision.offline import load_weights, offline_ultralytics, torch_threads_kept
 
@@ -171,8 +172,12 @@ def export_detector(checkpoint: Path, params: DetectorParams, data_yaml: Path, o
     state = {k: v.detach().float().contiguous() for k, v in model.model.state_dict().items()}
     save_file(state, str(out / WEIGHTS_FILE))
     names = dataset_names(data_yaml)
-    (out / META_FILE).write_text(json.dumps({"model": params.model, "imgsz": params.imgsz, "design": params.design,
-                                             "names": {str(k): v for k, v in names.items()}}, indent=1) + "\n")
+    proposals = params.depth_proposals
+    (out / META_FILE).write_text(json.dumps({
+        "model": params.model, "imgsz": params.imgsz, "design": params.design,
+        "names": {str(k): v for k, v in names.items()},
+        "depth_proposals": proposals.model_dump() if params.design == "two_stage" and proposals.enabled else None,
+    }, indent=1) + "\n")
 
 
 def check_detector_classes(directory: str | Path, catalogue: set[str], needed: set[str]) -> list[str]:
@@ -256,6 +261,12 @@ class Detector:
             self.classifier.to(torch.device(device))
             if classes != [self.names[k] for k in sorted(self.names)]:
                 raise DetectorError(f"{directory}: the part classifier's classes differ from {META_FILE}'s names")
+        self.proposals = None
+        if meta.get("depth_proposals"):
+            try:
+                self.proposals = DepthProposalParams(**meta["depth_proposals"])
+            except (TypeError, ValueError) as e:
+                raise DetectorError(f"{directory / META_FILE}: depth_proposals: {e}") from None
 
     def detect(self, image_bgr: np.ndarray, conf: float = 0.25, depth_mm: np.ndarray | None = None,
                top_classes: int = TOP_CLASSES, classes: Collection[str] | None = None) -> list[Detection]:
@@ -265,12 +276,16 @@ class Detector:
         only these may be reported (the classifier's probabilities renormalised over them;
         a one-stage detector's other detections dropped), e.g. the classes of the product
         family the robot assembles (:func:`pipeline.vision.catalogue.family_classes`)."""
-        return self.name(self.find(image_bgr, conf), image_bgr, depth_mm, conf, top_classes, classes)
+        return self.name(self.find(image_bgr, conf, depth_mm), image_bgr, depth_mm, conf, top_classes, classes)
 
-    def find(self, image_bgr: np.ndarray, conf: float = 0.25) -> list[tuple[int, float, tuple, np.ndarray]]:
-        """The YOLO network's ``(class id, confidence, box, mask)`` (:func:`predicted_masks`;
-        two-stage: class 0, the confidence its objectness), for :meth:`name`."""
-        return predicted_masks(self.model, image_bgr, self.imgsz, conf, self.device)
+    def find(self, image_bgr: np.ndarray, conf: float = 0.25,
+             depth_mm: np.ndarray | None = None) -> list[tuple[int, float, tuple, np.ndarray]]:
+        """The ``(class id, confidence, box, mask)`` of the objects found, most confident first,
+        for :meth:`name`: the YOLO network's (:func:`predicted_masks`; two-stage: class 0, the
+        confidence its objectness) and, for a two-stage detector trained with depth proposals
+        and given the frame's (H, W) ``depth_mm``, the depth frame's
+        (:func:`pipeline.vision.depth_proposals.with_proposals`)."""
+        return found_masks(self.model, image_bgr, self.imgsz, conf, self.device, depth_mm, self.proposals)
 
     def name(self, found: list[tuple[int, float, tuple, np.ndarray]], image_bgr: np.ndarray,
              depth_mm: np.ndarray | None = None, conf: float = 0.25, top_classes: int = TOP_CLASSES,
@@ -330,6 +345,18 @@ def predicted_masks(model: Any, image_bgr: np.ndarray, imgsz: int, conf: float,
             for c, s, b, m in zip(boxes.cls.tolist(), boxes.conf.tolist(), boxes.xyxy.tolist(), result.box_masks,
                                   strict=True)
             if m.any()]
+
+
+def found_masks(model: Any, image_bgr: np.ndarray, imgsz: int, conf: float, device: str = "cpu",
+                depth_mm: np.ndarray | None = None,
+                proposals: DepthProposalParams | None = None) -> list[tuple[int, float, tuple, np.ndarray]]:
+    """:func:`predicted_masks` of the YOLO-seg ``model`` joined, given the (H, W) ``depth_mm``
+    and ``proposals`` settings, with the depth frame's object masks (confidence
+    ``proposals.objectness``, kept when at least ``conf``): what :meth:`Detector.find` reports."""
+    found = predicted_masks(model, image_bgr, imgsz, conf, device)
+    if proposals is None or depth_mm is None or proposals.objectness < conf:
+        return found
+    return with_proposals(found, depth_proposals(depth_mm, proposals), proposals.objectness, proposals.overlap_iou)
 
 
 def small_class_names(classes: list[ObjectClass], limit_mm: float) -> set[str]:

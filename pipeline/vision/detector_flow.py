@@ -20,8 +20,8 @@ from pipeline.vision.detector import (
     dataset_names,
     evaluate_detector,
     export_detector,
+    found_masks,
     objects_of,
-    predicted_masks,
     small_class_names,
     train_detector,
     training_curve,
@@ -69,9 +69,10 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
         crops = {split: view_crops(v, classes, c.crop_px) for split, v in views.items()}
         if c.first_stage_masks:
             first_stage = YOLO(trained["best"])   # our own run's checkpoint, just written by the trainer
-            found = matched_crops(views["train"], lambda v: [m for *_, m in predicted_masks(
-                first_stage, v.image_bgr, params.imgsz, FIRST_STAGE_CONF, params.device)], classes, c.crop_px,
-                FIRST_STAGE_IOU)
+            proposals = params.depth_proposals if params.depth_proposals.enabled else None
+            found = matched_crops(views["train"], lambda v: [m for *_, m in found_masks(
+                first_stage, v.image_bgr, params.imgsz, FIRST_STAGE_CONF, params.device, v.depth_mm, proposals)],
+                classes, c.crop_px, FIRST_STAGE_IOU)
             log(f"{len(found)} of the first stage's masks on the train split match a true one")
             crops["train"] = joined(crops["train"], found)
         log(f"training the part classifier on {len(crops['train'])} crops ({c.crop_px} px, width {c.width}, "
@@ -145,7 +146,7 @@ def _scored(detector: Detector, views: list[LabelledView], classes: list[str], s
     ``grasp.product_prior``)."""
     found, objects, primed = {}, {}, {}
     for v in agnostic_views or views:     # the same images (the agnostic views keep every true mask)
-        masks = detector.find(v.image_bgr, conf=SCORE_CONF)      # one YOLO pass for every figure ...
+        masks = detector.find(v.image_bgr, SCORE_CONF, v.depth_mm)   # one YOLO pass for every figure ...
         named = {} if detector.classifier is None else {      # ... and one classifier pass
             "probabilities": detector.probabilities(masks, v.image_bgr, v.depth_mm)}
         found[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF, **named)

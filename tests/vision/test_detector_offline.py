@@ -14,7 +14,13 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.params.vision import AugmentParams, ClassifierParams, DetectorBaseParams, DetectorParams
+from pipeline.params.vision import (
+    AugmentParams,
+    ClassifierParams,
+    DepthProposalParams,
+    DetectorBaseParams,
+    DetectorParams,
+)
 from pipeline.vision.detector import (
     Detector,
     evaluate_detector,
@@ -76,7 +82,10 @@ def _params(weights, design: str = "one_stage"):
                           small_part_mm=20,
                           base=DetectorBaseParams(path="models/base/detector", md5=None),
                           classifier=ClassifierParams(crop_px=16, width=4, epochs=2, batch=4, lr=0.01,
-                                                      first_stage_masks=True))
+                                                      first_stage_masks=True),
+                          depth_proposals=DepthProposalParams(enabled=True, floor_tolerance_mm=1.0, min_height_mm=1.0,
+                                                              jump_mm=3.0, close_px=3, min_pixels=4, objectness=0.5,
+                                                              overlap_iou=0.5))
 
 
 def _loopback(host: str) -> bool:
@@ -161,6 +170,8 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     assert torch.get_num_threads() == threads                     # ultralytics' predict left them alone
     with pytest.raises(DetectorError, match="pass the frame's depth"):
         detector.detect(image, conf=0.0)
+    proposed = [f for f in detector.find(image, 0.5, depth) if f[1] == 0.5]    # the depth frame's masks
+    assert proposed and all((depth[f[3]] < 400).mean() > 0.9 for f in proposed)   # over the raised objects
     scores = score_detector(out, data, "test", params, small={"Disc"}, run_dir=run)
     assert 0.0 <= scores["classifier_accuracy"] <= 1.0 and scores["yolo"]["classes_scored"] <= 1
     assert 0.0 <= scores["mask_map50"] <= 1.0 and set(scores["per_class"]) <= {"Disc", "Square"}
@@ -180,6 +191,13 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     meta = json.loads((out / "classifier.json").read_text())
     (out / "classifier.json").write_text(json.dumps({**meta, "classes": ["Square", "Disc"]}))
     with pytest.raises(DetectorError, match="classifier's classes differ"):
+        Detector(out)
+    (out / "classifier.json").write_text(json.dumps(meta))
+    settings = json.loads((out / "detector.json").read_text())
+    assert settings["depth_proposals"] == params.depth_proposals.model_dump()
+    settings["depth_proposals"]["jump_mm"] = -1
+    (out / "detector.json").write_text(json.dumps(settings))
+    with pytest.raises(DetectorError, match="depth_proposals"):
         Detector(out)
     assert no_network == []
 
