@@ -1,7 +1,8 @@
 """Benchmark: the grasp recipe's parts, one at a time, in the grasp loop.
 
 Runs the default profile's planning cases (every run of each, as the grasp stage does) with
-the geometric planner, ground-truth perception and the physical executor, once per variant
+the geometric planner, ground-truth perception (``--perception detector``: the trained
+detector in ``--detector``, default params.yaml's paths.detector) and the physical executor, once per variant
 of ``grasp`` params (``key=value`` over ``grasp.gripper`` or ``grasp``), and prints per
 variant the grasp operations, grasp success, target success and OPR with their 95 %
 intervals (the share of clearing picks and the decision OPR too), the failure tally,
@@ -10,6 +11,7 @@ operations and success per grasp family, and seconds.
 (``dvc repro evaluate scenes``).
 
     .venv/bin/python benchmarks/grasp_ablation.py [--variants default sim_hz=100 sim_hz=200 tilt_deg=0 antipodal_deg=90]
+        [--perception ground_truth|detector] [--detector models/detector]
 """
 
 from __future__ import annotations
@@ -51,6 +53,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variants", nargs="+", default=["default", "sim_hz=100", "sim_hz=200", "tilt_deg=0",
                                                                  "antipodal_deg=90"])
+    parser.add_argument("--perception", choices=("ground_truth", "detector"), default="ground_truth")
+    parser.add_argument("--detector", default=None, help="a trained detector (default: paths.detector)")
     args = parser.parse_args()
     params = load_params()
     paths = params.paths
@@ -61,15 +65,17 @@ def main() -> int:
     for spec in args.variants:
         grasp = variant(params.grasp, spec)
         reset_worker()
-        runner = _runner(classes, paths.objects, params.scenes, grasp, None)
+        detector = (args.detector or paths.detector) if args.perception == "detector" else None
+        runner = _runner(classes, paths.objects, params.scenes, grasp, detector)
         planner = GeometricPlanner(grasp.occlusion)
         start = time.perf_counter()
-        records = [runner.run(case, scene, planner, "ground_truth").record() for case in cases
+        records = [runner.run(case, scene, planner, args.perception).record() for case in cases
                    for scene in scenes_for_case(case, annotations, grasp.cases, params.seed)]
         m = summarise_episodes(records, grasp.max_grasps_per_target)
-        print(json.dumps({"variant": spec, "episodes": m["episodes"], "grasp_operations": m["grasp_operations"],
+        print(json.dumps({"variant": spec, "perception": args.perception, "detector": detector,
+                          "episodes": m["episodes"], "grasp_operations": m["grasp_operations"],
                           **{k: [m[k], m[f"{k}_ci95"]] for k in ("grasp_success", "clearing", "target_success", "opr",
-                                                                 "opr_decision")},
+                                                                 "opr_decision", "target_recall")},
                           "failure_tally": m["failure_tally"],
                           "per_family": {f: [v["operations"], v["success"]] for f, v in per_family(records).items()},
                           "seconds": round(time.perf_counter() - start, 1)}),

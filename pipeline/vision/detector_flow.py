@@ -155,7 +155,7 @@ def _scored(detector: Detector, views: list[LabelledView], classes: list[str], s
             primed[v.name] = detector.name(masks, v.image_bgr, v.depth_mm, conf=SCORE_CONF,
                                            classes=family_classes(catalogue, products[v.name]), **named)
     scores = score_views(views, lambda v: found[v.name], classes, small, confusion_dir)
-    scores["agnostic_mask_map50"] = _agnostic(agnostic_views or views, objects)["mask_map50"]
+    scores["agnostic_mask_map50"] = agnostic_scores(agnostic_views or views, objects)["mask_map50"]
     if catalogue is not None:
         prior = score_views(views, lambda v: primed[v.name], classes, small)
         scores["product_prior"] = {k: prior[k] for k in ("mask_map50", "mask_map50_95", "small_mask_map50")}
@@ -165,12 +165,12 @@ def _scored(detector: Detector, views: list[LabelledView], classes: list[str], s
         figures = score_views(mine, lambda v: found[v.name], classes, small)
         scores["per_product"][product] = {
             **{k: figures[k] for k in ("mask_map50", "small_mask_map50", "views", "instances", "classes_scored")},
-            "agnostic_mask_map50": _agnostic([v for v in agnostic_views or views if products[v.name] == product],
+            "agnostic_mask_map50": agnostic_scores([v for v in agnostic_views or views if products[v.name] == product],
                                              objects)["mask_map50"]}
     return scores
 
 
-def _agnostic(views: list[LabelledView], objects: dict[str, list]) -> dict:
+def agnostic_scores(views: list[LabelledView], objects: dict[str, list]) -> dict:
     """Class-agnostic mask AP: every true mask and every found object as class ``object``."""
     plain = [LabelledView(v.image_bgr, v.depth_mm, ["object"] * len(v.names), v.masks, v.name) for v in views]
     return score_views(plain, lambda v: objects[v.name], ["object"])
