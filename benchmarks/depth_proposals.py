@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from pipeline.params import load_params
 from pipeline.vision.catalogue import family_classes, read_catalogue
@@ -46,7 +47,8 @@ def main() -> int:
     detector = Detector(args.model or params.paths.detector)
     settings = detector.proposals or params.detector.depth_proposals
     if args.set:
-        settings = type(settings)(**{**settings.model_dump(), **dict(item.split("=", 1) for item in args.set)})
+        changes = {key: yaml.safe_load(text) for key, _, text in (item.partition("=") for item in args.set)}
+        settings = type(settings)(**{**settings.model_dump(), **changes})
     data = Path(params.paths.scenes) / "yolo" / "data.yaml"
     classes = [name for _, name in sorted(dataset_names(data).items())]
     views = split_views(data.parent, args.split, classes)
