@@ -84,6 +84,7 @@ def test_a_proposal_is_the_same_frame_after_frame():
     scene = _scene({"block": (_box(100, 140, 150, 200), 12.0)})
     first, second = depth_proposals(scene, PARAMS), depth_proposals(scene, PARAMS)
     assert [b for b, _ in first] == [b for b, _ in second]
+    assert np.array_equal(floor_height(scene, 1.0), floor_height(scene, 1.0))   # the RANSAC draws are seeded
 
 
 @pytest.mark.parametrize(("yolo_conf", "kept"), [(0.8, "yolo"), (0.3, "proposal")])
