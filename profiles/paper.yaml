@@ -34,6 +34,7 @@ comparison.lora.target_modules: [q_proj, v_proj]
 # of every product, YOLO11-seg at 640 for 100 epochs on the GPU.
 scenes.products: null
 scenes.scenes: 500
+scenes.classifier_scenes: 2000   # the part classifier's own scenes (not timed at this scale)
 scenes.workers: 8
 scenes.shadows: true
 detector.imgsz: 640

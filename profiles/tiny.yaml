@@ -38,6 +38,7 @@ scenes.products: [HTRV16M_B0A, CR06A]
 scenes.unseen_products: [CR06A]
 scenes.scenes: 7
 scenes.views_per_scene: 1
+scenes.classifier_scenes: 2      # of the robot's product: split classifier
 scenes.objects_per_scene: 12
 scenes.image_width: 320
 scenes.image_height: 240

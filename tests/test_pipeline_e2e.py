@@ -305,12 +305,15 @@ def check_comparison(root: Path, params: dict) -> None:
 def check_vision(root: Path) -> None:
     """objects -> scenes (two render processes) -> detector (one tiny epoch), offline."""
     scenes = json.loads((root / "reports" / "scenes.json").read_text())
-    assert scenes["images"] == 7 and scenes["images_by_split"] == {"train": 2, "val": 1, "test": 1, "unseen": 3}
+    assert scenes["images"] == 9 and scenes["images_by_split"] == {"train": 2, "val": 1, "test": 1, "unseen": 3,
+                                                                   "classifier": 2}
+    assert scenes["scenes"] == 7 and scenes["classifier_scenes"] == 2
     assert scenes["products"] == 2 and scenes["unseen_products"] == ["CR06A"]
     assert scenes["workers_seen"] == 2 and scenes["labelled_objects"] > 0
     data = root / "data" / "scenes"
     assert len(list((data / "yolo" / "labels" / "train").glob("*.txt"))) == 2
-    assert len(list((data / "annotations").glob("*.json"))) == 7
+    assert len(list((data / "annotations").glob("*.json"))) == 9
+    assert len(list((data / "yolo" / "labels" / "classifier").glob("*.txt"))) == 2
     assert len(list((data / "yolo" / "labels" / "unseen").glob("*.txt"))) == 3
     assert png(root / "reports" / "scenes" / "example_0.png")
     detector = json.loads((root / "reports" / "detector.json").read_text())

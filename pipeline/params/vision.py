@@ -35,6 +35,7 @@ class ScenesParams(Section):
     unseen_products: list[str]         # of those, products no train/val/test scene shows: split ``unseen``
     scenes: Annotated[int, Field(ge=1)]            # settled scenes (split train/val/test by scene)
     views_per_scene: Annotated[int, Field(ge=1)]   # randomised camera + lights per settled scene
+    classifier_scenes: Annotated[int, Field(ge=0)]   # more scenes, one view each, for the part classifier only
     objects_per_scene: Annotated[int, Field(ge=1, le=254)]   # 8-bit instance maps
     image_width: Annotated[int, Field(ge=32)]
     image_height: Annotated[int, Field(ge=32)]

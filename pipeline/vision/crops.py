@@ -16,7 +16,7 @@ beside the image.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -100,7 +100,12 @@ def split_views(dataset: Path, split: str, classes: list[str]) -> list[LabelledV
     """Every view of ``split`` in the YOLO dataset directory ``dataset`` (the scenes stage's
     ``data/scenes/yolo``): its images and labels (``images/<split>``, ``labels/<split>``,
     class ids indexing ``classes``) and their depth images, in ``dataset/../depth``."""
-    views = []
+    return list(iter_split_views(dataset, split, classes))
+
+
+def iter_split_views(dataset: Path, split: str, classes: list[str]) -> Iterator[LabelledView]:
+    """:func:`split_views` one view at a time (a view's masks take ~6 MB: a large split's
+    need not be held together)."""
     depth_dir = dataset.parent / "depth"
     for image_path in sorted((dataset / "images" / split).glob("*.png")):
         image = cv2.imread(str(image_path))
@@ -120,11 +125,10 @@ def split_views(dataset: Path, split: str, classes: list[str]) -> list[LabelledV
                 raise CropError(f"{label_path}:{number}: not a YOLO-seg label of the {len(classes)} classes "
                                 f"({line[:40]!r})") from None
             masks.append(mask)
-        views.append(LabelledView(image, depth, names, masks, image_path.stem))
-    return views
+        yield LabelledView(image, depth, names, masks, image_path.stem)
 
 
-def view_crops(views: list[LabelledView], classes: list[str], size: int) -> Crops:
+def view_crops(views: Iterable[LabelledView], classes: list[str], size: int) -> Crops:
     """The crops of every labelled object of ``views``, labelled by index in ``classes``."""
     index = {name: k for k, name in enumerate(classes)}
     crops, labels = [], []

@@ -7,6 +7,9 @@ Layout of the ``scenes`` stage's output directory (``data/scenes/``)::
     yolo/labels/{train,val,test}/V.txt   YOLO-seg polygons of the visible objects
     yolo/{images,labels}/unseen/         the same for the unseen products' scenes (never trained on;
                                          their label ids index the catalogue, not data.yaml)
+    yolo/{images,labels}/classifier/     the classifier scenes' views: labels as data.yaml's, but
+                                         outside its splits (YOLO never trains on them; the two-stage
+                                         detector's part classifier does)
     depth/V.png                          16-bit depth in mm along the optical axis
     instances/V.png                      8-bit: 0 = tray/floor, k + 1 = object k of the scene
     annotations/scene_NNNN.json          objects, poses, support relation, per-view visibility
@@ -27,21 +30,25 @@ import numpy as np
 from pipeline.params.vision import ScenesParams
 from pipeline.vision.catalogue import ObjectClass, product_family
 from pipeline.vision.labels import mask_polygon, yolo_line
-from pipeline.vision.layout import SPLITS, UNSEEN
+from pipeline.vision.layout import CLASSIFIER, SPLITS, UNSEEN
 from pipeline.vision.scene import ScenePlan, StackedScene, Studio, View
 
 
 def plan_scenes(classes: list[ObjectClass], products: list[str], params: ScenesParams, seed: int,
                 unseen: tuple[str, ...] = ()) -> list[ScenePlan]:
-    """``params.scenes`` plans, cycling over ``products``. A scene holds all of its
-    product's objects (a random subset if more than ``objects_per_scene``), filled up with
-    other objects of the product's family, then with repeats of its own.
+    """``params.scenes`` plans, cycling over ``products``, then ``params.classifier_scenes``
+    plans of split :data:`CLASSIFIER` (one view each), cycling over those of ``products``
+    not in ``unseen``. A scene holds all of its product's objects (a random subset if more
+    than ``objects_per_scene``), filled up with other objects of the product's family, then
+    with repeats of its own.
 
     Splits are drawn within each product (seeded), so every product with enough scenes has
     test and val scenes: ``round(n * test_fraction)`` of its ``n`` scenes go to test, as
     many by ``val_fraction`` to val, the rest to train. The scenes of the ``unseen``
     products all go to split :data:`UNSEEN`, and no other scene is filled up with an object
-    only they use: a detector trained on the other splits has never seen their own parts."""
+    only they use: a detector trained on the other splits has never seen their own parts.
+    The classifier scenes come after the others and draw after them, so changing their
+    number leaves the first ``params.scenes`` plans as they were."""
     rng = np.random.default_rng([seed, 6])
     by_product: dict[str, list[int]] = {}
     for index in range(params.scenes):
@@ -54,22 +61,28 @@ def plan_scenes(classes: list[ObjectClass], products: list[str], params: ScenesP
             split_of[int(index)] = (UNSEEN if product in unseen else "test" if k < n_test
                                     else "val" if k < n_test + n_val else "train")
     theirs_only = {c.id for c in classes if c.products and set(c.products) <= set(unseen)}
-    plans = []
-    for index in range(params.scenes):
-        product = products[index % len(products)]
-        family = product_family(product)
-        own = [c.id for c in classes if product in c.products]
-        kin = [c.id for c in classes if c.id not in own and c.id not in theirs_only
-               and any(product_family(p) == family for p in c.products)]
-        picks = list(rng.permutation(own)[: params.objects_per_scene])
-        room = params.objects_per_scene - len(picks)
-        picks += list(rng.permutation(kin)[:room]) if kin else []
-        while len(picks) < params.objects_per_scene:
-            picks.append(int(rng.choice(own)))
-        plans.append(ScenePlan(index, family, tuple(int(c) for c in picks),
-                               int(np.random.SeedSequence([seed, index]).generate_state(1)[0]), split_of[index],
-                               product))
+    plans = [_plan(index, products[index % len(products)], split_of[index], None, classes, theirs_only, params,
+                   seed, rng) for index in range(params.scenes)]
+    seen = [p for p in products if p not in unseen]
+    plans += [_plan(params.scenes + k, seen[k % len(seen)], CLASSIFIER, 1, classes, theirs_only, params, seed, rng)
+              for k in range(params.classifier_scenes if seen else 0)]
     return plans
+
+
+def _plan(index: int, product: str, split: str, views: int | None, classes: list[ObjectClass], theirs_only: set[int],
+          params: ScenesParams, seed: int, rng: np.random.Generator) -> ScenePlan:
+    """Scene ``index`` of ``product`` (see :func:`plan_scenes`), its objects drawn from ``rng``."""
+    family = product_family(product)
+    own = [c.id for c in classes if product in c.products]
+    kin = [c.id for c in classes if c.id not in own and c.id not in theirs_only
+           and any(product_family(p) == family for p in c.products)]
+    picks = list(rng.permutation(own)[: params.objects_per_scene])
+    room = params.objects_per_scene - len(picks)
+    picks += list(rng.permutation(kin)[:room]) if kin else []
+    while len(picks) < params.objects_per_scene:
+        picks.append(int(rng.choice(own)))
+    return ScenePlan(index, family, tuple(int(c) for c in picks),
+                     int(np.random.SeedSequence([seed, index]).generate_state(1)[0]), split, product, views)
 
 
 def head_classes(plans: list[ScenePlan], classes: list[ObjectClass]) -> list[ObjectClass]:
@@ -161,7 +174,7 @@ def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], ob
     if label_ids is None or plan.split == UNSEEN:
         label_ids = {c.id: c.id for c in classes}
     views = [_view_record(scene.render(view_rng), k, plan, label_ids, params, out)[0]
-             for k in range(params.views_per_scene)]
+             for k in range(plan.views or params.views_per_scene)]
     t3 = time.perf_counter()
     poses = scene.poses()
     scene.clear()
@@ -178,7 +191,7 @@ def render_scene(studio: Studio, plan: ScenePlan, classes: list[ObjectClass], ob
 
 
 def make_layout(out: Path) -> None:
-    for split in (*SPLITS, UNSEEN):
+    for split in (*SPLITS, UNSEEN, CLASSIFIER):
         (out / "yolo" / "images" / split).mkdir(parents=True, exist_ok=True)
         (out / "yolo" / "labels" / split).mkdir(parents=True, exist_ok=True)
     for sub in ("depth", "instances", "annotations"):

@@ -14,7 +14,7 @@ from pipeline.orchestration import get_run_logger, stage_flow
 from pipeline.params.vision import DetectorParams
 from pipeline.vision.catalogue import ObjectClass, family_classes, read_catalogue
 from pipeline.vision.classifier import classifier_accuracy, save_classifier, train_classifier
-from pipeline.vision.crops import LabelledView, joined, matched_crops, split_views, view_crops
+from pipeline.vision.crops import LabelledView, iter_split_views, joined, matched_crops, split_views, view_crops
 from pipeline.vision.detector import (
     Detector,
     dataset_names,
@@ -27,7 +27,7 @@ from pipeline.vision.detector import (
     training_curve,
 )
 from pipeline.vision.enhance import enhance
-from pipeline.vision.layout import SPLITS, UNSEEN, view_products
+from pipeline.vision.layout import CLASSIFIER, SPLITS, UNSEEN, view_products
 from pipeline.vision.mask_scoring import score_views
 from pipeline.vision.offline import offline_ultralytics
 
@@ -52,9 +52,11 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
     """Train the detector of ``params.design`` on the YOLO dataset ``data`` (its depth
     images in ``../depth`` of the dataset's directory) and export it to ``out``: YOLO11-seg
     (class-agnostic for the two-stage design) and, two-stage, the part classifier on the
-    crops of the train split's true masks and of the first stage's own masks matched to
-    them (its val split for the per-epoch accuracy). Returns what the report keeps of training:
-    ``{"train_seconds", "init"}`` and, two-stage, ``"classifier"`` (its training figures)."""
+    crops of the train split's true masks, of the first stage's own masks matched to them
+    and of the true masks of the scenes rendered for the classifier alone (split
+    :data:`CLASSIFIER`, ``scenes.classifier_scenes``); its val split gives the per-epoch
+    accuracy. Returns what the report keeps of training: ``{"train_seconds", "init"}``
+    and, two-stage, ``"classifier"`` (its training figures)."""
     offline_ultralytics()
     from ultralytics import YOLO
 
@@ -75,6 +77,9 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
                 classes, c.crop_px, FIRST_STAGE_IOU)
             log(f"{len(found)} of the first stage's masks on the train split match a true one")
             crops["train"] = joined(crops["train"], found)
+        extra = view_crops(iter_split_views(data.parent, CLASSIFIER, classes), classes, c.crop_px)
+        log(f"{len(extra)} crops of the classifier scenes' true masks")
+        crops["train"] = joined(crops["train"], extra)
         log(f"training the part classifier on {len(crops['train'])} crops ({c.crop_px} px, width {c.width}, "
             f"{c.epochs} epochs)")
         net, report["classifier"] = train_classifier(crops["train"], crops["val"], classes, c.width, c.epochs,
@@ -188,7 +193,8 @@ def detector_flow(data_yaml: str, objects_dir: str, params: DetectorParams, seed
     data = Path(data_yaml)
     if not data.is_file():
         raise ConfigError(f"{data}: no YOLO dataset (run `dvc repro scenes`)")
-    images = {split: len(list((data.parent / "images" / split).glob("*.png"))) for split in (*SPLITS, UNSEEN)}
+    images = {split: len(list((data.parent / "images" / split).glob("*.png")))
+              for split in (*SPLITS, UNSEEN, CLASSIFIER)}
     if not images["train"] or not images["val"]:
         raise ConfigError(f"{data.parent}: the train and val splits need images, found {images}")
     logger.info("training %s on %d images (imgsz %d, %d epochs, %s, %s)", params.model, images["train"],

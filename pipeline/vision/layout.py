@@ -8,6 +8,7 @@ from pathlib import Path
 
 SPLITS = ("train", "val", "test")      # ultralytics' splits, labels indexing the detector's head (data.yaml)
 UNSEEN = "unseen"                      # the unseen products' scenes, labels indexing the catalogue
+CLASSIFIER = "classifier"              # scenes for the part classifier only (labels as data.yaml's, never YOLO's)
 
 
 def view_products(scenes_dir: Path) -> dict[str, str]:

@@ -45,7 +45,8 @@ from pipeline.vision.world import (
 class ScenePlan:
     """What one scene holds: ``class_ids`` of its objects (repeats allowed), those of
     ``product`` filled up from its ``family``; ``seed`` drives every random choice of the
-    scene; ``split`` its dataset split."""
+    scene; ``split`` its dataset split; ``views`` the views rendered of it (None:
+    ``scenes.views_per_scene``)."""
 
     index: int
     family: str
@@ -53,6 +54,7 @@ class ScenePlan:
     seed: int
     split: str
     product: str = ""
+    views: int | None = None
 
     @property
     def name(self) -> str:

@@ -26,7 +26,7 @@ from pipeline.progress import Progress
 from pipeline.vision.catalogue import ObjectClass, read_catalogue
 from pipeline.vision.dataset import data_yaml, head_classes, make_layout, plan_scenes, render_scene
 from pipeline.vision.enhance import enhance
-from pipeline.vision.layout import SPLITS, UNSEEN
+from pipeline.vision.layout import CLASSIFIER, SPLITS, UNSEEN
 from pipeline.vision.scene import ScenePlan, Studio
 from pipeline.vision.vulkan import ensure_vulkan
 
@@ -76,9 +76,9 @@ def _products(classes: list[ObjectClass], wanted: list[str] | None, unseen: list
     return known if wanted is None else wanted
 
 
-def _throughput(timings: list[dict], views: int) -> dict:
+def _throughput(timings: list[dict]) -> dict:
     """Images a second, all workers together, over the scenes started once every worker had
-    finished its first scene (the shader warm-up)."""
+    finished its first scene (the shader warm-up); each timing counts its ``views``."""
     first_end: dict[int, float] = {}
     for t in sorted(timings, key=lambda t: t["end"]):
         first_end.setdefault(t["pid"], t["end"])
@@ -86,7 +86,7 @@ def _throughput(timings: list[dict], views: int) -> dict:
     after = [t for t in timings if t["end"] - t["build_s"] - t["settle_s"] - t["render_s"] >= warm - 1e-6]
     span = max((t["end"] for t in after), default=warm) - warm
     return {"workers_seen": len(first_end),
-            "images_per_second": round(len(after) * views / span, 3) if span > 0 else None,
+            "images_per_second": round(sum(t["views"] for t in after) / span, 3) if span > 0 else None,
             "settle_s_mean": round(float(np.mean([t["settle_s"] for t in timings])), 3),
             "render_s_per_image": round(float(np.mean([t["render_s"] / t["views"] for t in after or timings])), 3)}
 
@@ -105,8 +105,10 @@ def scenes_flow(objects_dir: str, params: ScenesParams, seed: int, out: str, par
     head = head_classes(plans, classes)
     (Path(out) / "yolo" / "data.yaml").write_text(data_yaml(head), encoding="utf-8")
     chunks = [plans[i:i + params.scenes_per_task] for i in range(0, len(plans), params.scenes_per_task)]
-    logger.info("%d scenes x %d views in %d tasks on %s (Vulkan driver %s)", len(plans),
-                params.views_per_scene, len(chunks), describe(parallel, params.workers), icd)
+    classifier = sum(p.split == CLASSIFIER for p in plans)
+    logger.info("%d scenes x %d views and %d classifier scenes x 1 view in %d tasks on %s (Vulkan driver %s)",
+                len(plans) - classifier, params.views_per_scene, classifier, len(chunks),
+                describe(parallel, params.workers), icd)
     render = functools.partial(render_chunk, classes=classes, objects_dir=objects_dir, params=params, out=out,
                                label_ids={c.id: k for k, c in enumerate(head)})
     try:
@@ -136,8 +138,10 @@ def summarise(out: Path, plans: list[ScenePlan], classes: list[ObjectClass], par
     visible = [o["visible_fraction"] for a in annotations for v in a["views"] for o in v["objects"]]
     present = {a["objects"][k]["class_id"] for a in annotations for k in range(len(a["objects"]))}
     return {
-        "scenes": len(plans), "images": images,
-        "images_by_split": {s: sum(len(a["views"]) for a in annotations if a["split"] == s) for s in (*SPLITS, UNSEEN)},
+        "scenes": sum(p.split != CLASSIFIER for p in plans),
+        "classifier_scenes": sum(p.split == CLASSIFIER for p in plans), "images": images,
+        "images_by_split": {s: sum(len(a["views"]) for a in annotations if a["split"] == s)
+                            for s in (*SPLITS, UNSEEN, CLASSIFIER)},
         "products": len({a["product"] for a in annotations}),
         "unseen_products": sorted({a["product"] for a in annotations if a["split"] == UNSEEN}),
         "classes_in_catalogue": len(classes), "classes_in_scenes": len(present),
@@ -149,7 +153,7 @@ def summarise(out: Path, plans: list[ScenePlan], classes: list[ObjectClass], par
         "mean_visible_fraction": round(float(np.mean(visible)), 3),
         "objects_removed": sum(len(a["settle"]["removed"]) for a in annotations),
         "scenes_not_rested": sum(not a["settle"]["rested"] for a in annotations),
-        **_throughput(timings, params.views_per_scene),
+        **_throughput(timings),
     }
 
 

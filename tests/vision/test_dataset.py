@@ -10,13 +10,13 @@ from pipeline.params import ScenesParams, load_params
 from pipeline.vision import vulkan
 from pipeline.vision.catalogue import family_classes, product_family, read_catalogue
 from pipeline.vision.dataset import data_yaml, head_classes, plan_scenes
-from pipeline.vision.layout import UNSEEN
+from pipeline.vision.layout import CLASSIFIER, UNSEEN
 from pipeline.vision.scene_flow import _products, _throughput
 
 
 @pytest.fixture(scope="module")
 def params():
-    return load_params().scenes
+    return load_params().scenes.model_copy(update={"classifier_scenes": 0})
 
 
 def test_plans_split_by_scene_and_hold_one_family(params, objects_dir):
@@ -62,6 +62,22 @@ def test_the_unseen_products_scenes_are_a_split_of_their_own_and_their_parts_now
     assert head == {c for pl in plans if pl.split != UNSEEN for c in pl.class_ids} and not only_theirs & head
 
 
+def test_classifier_scenes_come_after_the_others_one_view_each_of_the_seen_products(params, objects_dir):
+    classes = read_catalogue(objects_dir)
+    p = params.model_copy(update={"scenes": 12, "objects_per_scene": 22, "classifier_scenes": 0})
+    products = ["CR06A", "CR08A", "CR10B"]
+    plain = plan_scenes(classes, products, p, seed=0, unseen=("CR06A",))
+    plans = plan_scenes(classes, products, p.model_copy(update={"classifier_scenes": 5}), seed=0, unseen=("CR06A",))
+    assert plans[:12] == plain                                      # the other scenes as they were
+    extra = plans[12:]
+    assert [pl.index for pl in extra] == list(range(12, 17)) and {pl.split for pl in extra} == {CLASSIFIER}
+    assert [pl.product for pl in extra] == ["CR08A", "CR10B", "CR08A", "CR10B", "CR08A"]   # never the unseen one
+    assert all(pl.views == 1 for pl in extra) and all(pl.views is None for pl in plain)
+    only_theirs = {c.id for c in classes if c.products == ("CR06A",)}
+    assert not only_theirs & {c for pl in extra for c in pl.class_ids}
+    assert len({pl.class_ids for pl in extra}) == 5 and len({pl.seed for pl in plans}) == 17   # each its own draw
+
+
 def test_unknown_or_all_unseen_products_are_refused(objects_dir):
     classes = read_catalogue(objects_dir)
     with pytest.raises(ConfigError, match=r"scenes.unseen_products: \['XX01'\] not products"):
@@ -86,7 +102,7 @@ def test_throughput_counts_only_scenes_started_after_the_warm_up():
 
     timings = [scene(1, 0, 10), scene(2, 0, 12), scene(1, 10, 12.5),     # started before the warm-up ended
                scene(1, 12.5, 13.5), scene(2, 12, 13), scene(2, 13, 14)]
-    figures = _throughput(timings, views=4)
+    figures = _throughput(timings)
     assert figures["workers_seen"] == 2
     assert figures["images_per_second"] == pytest.approx(3 * 4 / (14 - 12))
 

@@ -38,12 +38,13 @@ def _synthetic_dataset(root, images_per_split: int = 6):
     """Discs (class 0) and squares (class 1) on noise, labelled from their masks; their
     depth images (mm, the shapes 20 mm nearer than the floor) in ``root/../depth`` and a
     one-view annotation each (products PA and PB in turn) in ``root/../annotations``, as the
-    scenes stage lays them out; and an ``unseen`` split of product PC whose images also show
-    a triangle (label 2: the unseen split's labels index the catalogue Disc, Square, Triangle)."""
+    scenes stage lays them out; an ``unseen`` split of product PC whose images also show a
+    triangle (label 2: the unseen split's labels index the catalogue Disc, Square, Triangle);
+    and a ``classifier`` split (the scenes rendered for the part classifier alone)."""
     rng = np.random.default_rng(0)
     for sub in ("depth", "annotations"):
         (root.parent / sub).mkdir(parents=True, exist_ok=True)
-    for split in ("train", "val", "test", "unseen"):
+    for split in ("train", "val", "test", "unseen", "classifier"):
         (root / "images" / split).mkdir(parents=True)
         (root / "labels" / split).mkdir(parents=True)
         for k in range(images_per_split):
@@ -156,8 +157,12 @@ def test_the_two_stage_detector_trains_scores_and_names_its_masks_offline(tmp_pa
     params = _params(weights=None, design="two_stage")
     out, run = tmp_path / "model", tmp_path / "runs" / "train"
     out.mkdir()
-    built = build_detector(data, params, seed=0, run_dir=run, out=out)
-    assert built["classifier"]["train_crops"] >= 12 and built["classifier"]["val_crops"] == 12   # + matched masks
+    lines = []
+    built = build_detector(data, params, seed=0, run_dir=run, out=out, log=lines.append)
+    matched = int(next(line for line in lines if "of the first stage's masks" in line).split()[0])
+    assert "12 crops of the classifier scenes' true masks" in lines   # its split: 6 views of 2 objects
+    # the train split's 12 true masks, the first stage's matched ones and the classifier split's 12
+    assert built["classifier"]["train_crops"] == 12 + matched + 12 and built["classifier"]["val_crops"] == 12
     detector = Detector(out)
     assert detector.design == "two_stage" and detector.names == {0: "Disc", 1: "Square"}
     image = cv2.imread(str(tmp_path / "dataset" / "images" / "test" / "test_0.png"))

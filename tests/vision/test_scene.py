@@ -19,7 +19,7 @@ pytestmark = pytest.mark.sim   # SAPIEN rendering and physics
 def params():
     p = load_params().scenes
     still = p.camera.model_copy(update={"tilt_deg": 0.0, "roll_deg": 0.0, "target_jitter_mm": 0.0})
-    return p.model_copy(update={"camera": still, "views_per_scene": 2})
+    return p.model_copy(update={"camera": still, "views_per_scene": 2, "classifier_scenes": 0})
 
 
 @pytest.fixture(scope="module")
