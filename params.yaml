@@ -227,8 +227,8 @@ scenes:                      # stage scenes: stacked bins rendered in SAPIEN -> 
   views_per_scene: 3         # randomised camera + lights per settled scene (one image each)
   classifier_scenes: 432     # more settled scenes, one view each, of the products outside unseen_products: split
                              # `classifier`, whose true masks train the two-stage detector's part classifier alone (YOLO
-                             # never sees them; ~0.4 s a scene on 2 workers). Test accuracy on true masks: 0 -> 0.46
-                             # (12 epochs), 216 -> 0.55 (12), 432 -> 0.56 (8; docs/vision.md); 0 for one_stage
+                             # never sees them; ~0.4 s a scene on 2 workers). Test accuracy on true masks at 8 epochs:
+                             # 0 -> 0.45, 216 -> 0.52, 432 -> 0.57 (benchmarks/classifier_scenes.py); 0 for one_stage
   objects_per_scene: 22      # paper: 22
   image_width: 640
   image_height: 480
@@ -303,9 +303,9 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
                              # (20 classes, one product's scenes: 48 px, 8 epochs: 248 s, 0.925 test accuracy;
                              # 40 px, 6 epochs: 150 s, 0.919)
     width: 16                # channels of the first of four conv blocks (then 2x, 4x, 4x)
-    epochs: 8                # ~16,000 crops of 154 classes (true and first-stage masks, classifier scenes): 2.6 min on
-                             # 2 cores, test accuracy 0.56 (without classifier scenes, ~7,000 crops: 6 epochs 0.39,
-                             # 12: 0.46, width 24 at 12: 0.46 in twice the time)
+    epochs: 8                # ~16,000 crops of 154 classes (true and first-stage masks, classifier scenes): 3.3 min in
+                             # the stage, test accuracy 0.57 (without classifier scenes, ~7,000 crops: 6 epochs 0.39,
+                             # 8: 0.45, 12: 0.46, width 24 at 12: 0.46 in twice the time)
     batch: 64
     lr: 0.003                # peak of the one-cycle schedule (AdamW)
     first_stage_masks: true  # also train on the first stage's own masks of the train split (confidence >= 0.1,

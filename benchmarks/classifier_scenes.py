@@ -9,7 +9,7 @@ training crops, seconds, val accuracy, and on the test split's true masks the ac
 the mean per-class accuracy. The first stage is the trained detector's (default
 params.yaml's ``paths.detector``), so every K sees the same matched masks.
 
-    .venv/bin/python benchmarks/classifier_scenes.py [--scenes 0 216 432] [--epochs N] [--model DIR]
+    .venv/bin/python benchmarks/classifier_scenes.py [--scenes 0 216 432] [--epochs N] [--crop-px PX] [--model DIR]
 """
 
 from __future__ import annotations
@@ -33,10 +33,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, nargs="+", default=[0, 216, 432], help="classifier views to train on")
     parser.add_argument("--epochs", type=int, default=None, help="default: detector.classifier.epochs")
+    parser.add_argument("--crop-px", type=int, default=None, help="default: detector.classifier.crop_px")
     parser.add_argument("--model", default=None, help="the first stage's detector (default: paths.detector)")
     args = parser.parse_args()
     params = load_params()
     c = params.detector.classifier
+    if args.crop_px:
+        c = c.model_copy(update={"crop_px": args.crop_px})
     epochs = args.epochs or c.epochs
     detector = Detector(Path(args.model or params.paths.detector), device=params.detector.device)
     data = Path(params.paths.scenes) / "yolo" / "data.yaml"
