@@ -27,7 +27,7 @@ import torch
 from pipeline.grasping.cases import PLANNING_KINDS, PlanningCase
 from pipeline.grasping.clearing import obstructing
 from pipeline.grasping.execution import Executor
-from pipeline.grasping.grasp_pose import GraspPose, by_family, grasp_candidates, shortlist
+from pipeline.grasping.grasp_pose import GraspPose, by_family, clear_of, grasp_candidates, in_walls, shortlist
 from pipeline.grasping.metrics import DROPPED
 from pipeline.grasping.occlusion import blockers, free, optimal_next, perceived_relation
 from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts, target_seen
@@ -344,5 +344,12 @@ class EpisodeRunner:
         ranked = grasp_candidates(points[mine], points[others][::4], self.params.gripper, enough=REACH_CHECKS)
         if not ranked:
             return None, "no collision-free grasp"
-        ranked = [r for r in map(self.executor.reachable, shortlist(ranked, REACH_CHECKS)) if r is not None]
-        return (by_family(ranked, attempt), "") if ranked else (None, "no reachable grasp")
+        reachable = [r for r in map(self.executor.reachable, shortlist(ranked, REACH_CHECKS)) if r is not None]
+        if not reachable:
+            # the shortlist ranks a neighbour's points (a finger pushes it aside) like the walls' (it
+            # cannot): beside a wall, try the candidates touching the wall least instead
+            walls = points[others][in_walls(points[others], list(self.base.config.tray_mm))][::4]
+            reachable = [r for r in map(self.executor.reachable,
+                                        shortlist(clear_of(ranked, walls, self.params.gripper), REACH_CHECKS))
+                         if r is not None]
+        return (by_family(reachable, attempt), "") if reachable else (None, "no reachable grasp")

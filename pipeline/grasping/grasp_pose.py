@@ -46,12 +46,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.params.grasp import GripperParams
+from pipeline.vision.world import tray_boxes
 
 MM = 1e-3
 FINGER_LENGTH = 0.055   # m, a Panda finger from its tip up to the palm
 PALM = (0.21, 0.07, 0.10)   # m, the hand's extent along closing, across it, and up
 CONTACT_PATCH_M = 0.003     # object points this near a contact give the outline's normal there ...
 FOOTPRINT_CELL_M = 0.0005   # ... counted once a cell of this size (a steep side seen from above stacks its points)
+WALL_MARGIN_M = 0.003       # a point this near a wall's box is the wall's (the depth camera's noise, 1 mm steps)
 FAMILIES = ("top", "floor", "tilted")
 _CHECK_CHUNK = 32          # candidates collision-checked together (in score order, so the early stop is kept)
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -281,6 +283,26 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
         if min(free.values()) >= enough:
             break
     return sorted(kept, key=lambda g: (g.contacts, g.score))
+
+
+def in_walls(points: np.ndarray, tray_mm: list[float], margin_m: float = WALL_MARGIN_M) -> np.ndarray:
+    """Which points (N, 3) lie in the tray's walls (:func:`pipeline.vision.world.tray_boxes`
+    without the floor), grown by ``margin_m`` -> (N,) bool: what the camera sees of the
+    walls, which a finger cannot push aside as it pushes a neighbour."""
+    inside = np.zeros(len(points), dtype=bool)
+    for half, centre in tray_boxes(tray_mm)[1:]:
+        inside |= (np.abs(points - np.asarray(centre)) <= np.asarray(half) + margin_m).all(axis=1)
+    return inside
+
+
+def clear_of(ranked: list[GraspPose], cloud: np.ndarray, params: GripperParams) -> list[GraspPose]:
+    """``ranked`` reordered by the points of ``cloud`` (M, 3) inside each open gripper,
+    fewest first, stable (equals keep their order)."""
+    if not ranked:
+        return []
+    hits = gripper_collisions(cloud, np.stack([g.centre for g in ranked]), np.stack([g.closing for g in ranked]),
+                              np.array([g.width for g in ranked]), params, np.stack([g.approach for g in ranked]))
+    return [ranked[k] for k in np.argsort(hits, kind="stable")]
 
 
 def shortlist(ranked: list[GraspPose], per_family: int) -> list[GraspPose]:

@@ -9,10 +9,12 @@ from pipeline.grasping.grasp_pose import (
     GraspPose,
     antipodal_angle,
     by_family,
+    clear_of,
     finger_opening,
     footprint,
     grasp_candidates,
     gripper_collisions,
+    in_walls,
     plan_grasp,
     shortlist,
     tilted,
@@ -208,3 +210,19 @@ def test_retries_move_to_the_next_family_then_to_each_familys_next_grasp():
     assert [(g.family, g.score) for g in picks] == [("top", 0.1), ("tilted", 0.3), ("floor", 0.5),
                                                     ("top", 0.2), ("tilted", 0.3), ("floor", 0.5)]
     assert [g.score for g in shortlist(ranked, 2)] == [0.1, 0.2, 0.3, 0.5]
+
+
+def test_wall_points_are_told_from_the_pile_and_grasps_reordered_by_the_wall_points_they_touch():
+    tray = [360, 270, 45]                                   # inner x 0.18, y 0.135 half-sizes, 45 mm walls
+    wall = np.array([[-0.181, y, z] for y in np.linspace(-0.05, 0.05, 21) for z in np.linspace(0.0, 0.045, 10)])
+    pile = box_points((-0.15, 0.0), (20, 20, 20))
+    assert in_walls(wall, tray).all() and not in_walls(pile, tray).any()
+    assert in_walls(np.array([[-0.178, 0.0, 0.02]]), tray).all()           # within the 3 mm margin
+    assert not in_walls(np.array([[-0.17, 0.0, 0.02], [0.0, 0.0, 0.02]]), tray).any()
+    # a 20 mm box 20 mm from the wall: closing across the wall puts a finger in it, along it does not
+    into = GraspPose(np.array([-0.15, 0.0, 0.02]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0]), 0.02, 0.0)
+    along = GraspPose(np.array([-0.15, 0.0, 0.02]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0]), 0.02, 1.0)
+    assert gripper_collisions(wall, np.stack([into.centre]), np.stack([into.closing]), np.array([0.02]), GRIPPER)[0] > 0
+    assert [g.score for g in clear_of([into, along], wall, GRIPPER)] == [1.0, 0.0]
+    assert [g.score for g in clear_of([into, along], np.zeros((0, 3)), GRIPPER)] == [0.0, 1.0]   # equals keep order
+    assert clear_of([], wall, GRIPPER) == []
