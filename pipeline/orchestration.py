@@ -3,8 +3,9 @@
 Import ``flow`` and ``task`` from here, not from ``prefect``: this module sets Prefect's
 environment (before Prefect is first imported) so that a flow runs on a temporary local
 server with analytics off and its home in ``.prefect/`` (git-ignored). ``run_stage`` is the
-entry point of every ``stages/*.py`` script: it turns the project's own errors into one
-clear line on stderr and exit status 1, never a traceback.
+entry point of every ``stages/*.py`` script: it tags every flow run of the stage with the
+DVC stage's name and this run of it (the report's stage timings), and turns the project's
+own errors into one clear line on stderr and exit status 1, never a traceback.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import functools
 import os
 import sys
+import uuid
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
@@ -29,7 +31,7 @@ PREFECT_DEFAULTS = {
 for _key, _value in PREFECT_DEFAULTS.items():
     os.environ.setdefault(_key, _value)
 
-from prefect import flow, task  # noqa: E402  (environment first)
+from prefect import flow, tags, task  # noqa: E402  (environment first)
 from prefect.cache_policies import NO_CACHE  # noqa: E402
 from prefect.futures import as_completed  # noqa: E402
 from prefect.logging import get_run_logger  # noqa: E402
@@ -37,7 +39,10 @@ from prefect.utilities.annotations import quote  # noqa: E402
 
 from pipeline.errors import AssemMateError  # noqa: E402
 
-__all__ = ["stage_flow", "stage_task", "results", "quote", "get_run_logger", "run_stage"]
+__all__ = ["stage_flow", "stage_task", "results", "quote", "get_run_logger", "run_stage", "stage_name", "tags"]
+
+STAGE_TAG = "dvc-stage:"      # + the DVC stage's name, on every flow run of the stage ...
+INVOCATION_TAG = "stage-run:"  # ... + an id of this run of its script (a stage may run several flows)
 
 
 class _Outcome:
@@ -111,10 +116,21 @@ def stage_flow(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     return decorate
 
 
+def stage_name(argv: list[str] | None = None) -> str:
+    """The DVC stage a ``stages/NAME.py [VARIANT]`` command runs (dvc.yaml's commands):
+    ``NAME``, or ``NAME@VARIANT`` for a foreach stage's variant."""
+    argv = sys.argv if argv is None else argv
+    name = Path(argv[0]).stem
+    return f"{name}@{argv[1]}" if len(argv) > 1 else name
+
+
 def run_stage(main: Callable[[], None]) -> None:
-    """Run a stage's ``main``; project errors become one message and exit status 1."""
+    """Run a stage's ``main``, its flow runs tagged with the stage (:data:`STAGE_TAG`) and
+    this run of it (:data:`INVOCATION_TAG`); project errors become one message and exit
+    status 1."""
     try:
-        main()
+        with tags(f"{STAGE_TAG}{stage_name()}", f"{INVOCATION_TAG}{uuid.uuid4().hex}"):
+            main()
     except AssemMateError as e:
         print(f"error: {e}", file=sys.stderr)
         raise SystemExit(1) from None

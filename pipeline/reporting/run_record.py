@@ -1,5 +1,6 @@
 """What produced a run: the lock's stage hashes, params off the committed defaults, and the
-wall time of each stage's last Prefect flow run (for the report's provenance block)."""
+wall time of each stage's last run, from its Prefect flow runs (for the report's provenance
+block)."""
 
 from __future__ import annotations
 
@@ -7,12 +8,15 @@ import hashlib
 import json
 import subprocess
 import sys
+from collections.abc import Iterable
 from dataclasses import dataclass
+from datetime import datetime
 from pathlib import Path
 
 import yaml
 
 from pipeline.errors import ConfigError
+from pipeline.orchestration import INVOCATION_TAG, STAGE_TAG
 
 
 @dataclass(frozen=True)
@@ -24,8 +28,8 @@ class LockedStage:
 
 @dataclass(frozen=True)
 class FlowTiming:
-    stage: str               # flow name, "@name" for a foreach stage's variant (baseline@document)
-    seconds: float
+    stage: str               # the DVC stage, "@name" for a foreach stage's variant (baseline@document)
+    seconds: float           # from its first flow run's start to its last one's end
     finished: str            # ISO time, UTC
 
 
@@ -57,34 +61,43 @@ def changed_params() -> dict[str, dict]:
             for changes in diff.values() for key, change in sorted(changes.items())}
 
 
-def flow_timings() -> list[FlowTiming]:
-    """The last completed flow run of every stage, from this repository's Prefect database
-    (call inside a flow: the client then talks to that flow's API)."""
+def stage_timings(runs: Iterable[tuple[list[str], datetime, datetime]]) -> list[FlowTiming]:
+    """Each DVC stage's last run from its completed flow runs ``(tags, start, end)``
+    (:func:`pipeline.orchestration.run_stage`'s tags): the flow runs of the stage's
+    latest invocation, from the first start to the last end; oldest finished first.
+    Untagged runs (a flow called outside a stage script) are left out."""
+    invocations: dict[tuple[str, str], list[tuple[datetime, datetime]]] = {}
+    for run_tags, start, end in runs:
+        stage = next((t[len(STAGE_TAG):] for t in run_tags if t.startswith(STAGE_TAG)), None)
+        invocation = next((t for t in run_tags if t.startswith(INVOCATION_TAG)), None)
+        if stage is not None and invocation is not None:
+            invocations.setdefault((stage, invocation), []).append((start, end))
+    latest: dict[str, FlowTiming] = {}
+    for (stage, _), spans in invocations.items():
+        first, last = min(s for s, _ in spans), max(e for _, e in spans)
+        timing = FlowTiming(stage, (last - first).total_seconds(), last.isoformat(timespec="seconds"))
+        if stage not in latest or timing.finished > latest[stage].finished:
+            latest[stage] = timing
+    return sorted(latest.values(), key=lambda t: t.finished)
+
+
+def flow_timings(page: int = 200) -> list[FlowTiming]:
+    """:func:`stage_timings` of every completed flow run in this repository's Prefect
+    database (call inside a flow: the client then talks to that flow's API). Stages run in
+    another checkout, whose outputs came through DVC's cache, have no flow run here."""
     from prefect.client.orchestration import get_client
-    from prefect.client.schemas.filters import (
-        FlowFilter,
-        FlowFilterId,
-        FlowRunFilter,
-        FlowRunFilterState,
-        FlowRunFilterStateType,
-    )
+    from prefect.client.schemas.filters import FlowRunFilter, FlowRunFilterState, FlowRunFilterStateType
     from prefect.client.schemas.objects import StateType
     from prefect.client.schemas.sorting import FlowRunSort
 
     completed = FlowRunFilter(state=FlowRunFilterState(type=FlowRunFilterStateType(any_=[StateType.COMPLETED])))
-    latest: dict[str, FlowTiming] = {}
+    runs = []
     with get_client(sync_client=True) as client:
-        for flow in client.read_flows():
-            # newest first; enough for every variant of a foreach stage (the API caps at 200)
-            runs = client.read_flow_runs(flow_filter=FlowFilter(id=FlowFilterId(any_=[flow.id])),
-                                         flow_run_filter=completed, sort=FlowRunSort.START_TIME_DESC, limit=200)
-            for run in runs:
-                stage = flow.name
-                variant = run.parameters.get("name") or run.parameters.get("method")
-                if isinstance(variant, str):
-                    stage = f"{stage}@{variant}"
-                if stage in latest or run.start_time is None or run.end_time is None:
-                    continue
-                latest[stage] = FlowTiming(stage, (run.end_time - run.start_time).total_seconds(),
-                                           run.end_time.isoformat(timespec="seconds"))
-    return sorted(latest.values(), key=lambda t: t.finished)
+        while True:     # the API returns at most `page` runs a call
+            batch = client.read_flow_runs(flow_run_filter=completed, sort=FlowRunSort.START_TIME_DESC,
+                                          limit=page, offset=len(runs))
+            runs += batch
+            if len(batch) < page:
+                break
+    return stage_timings((list(r.tags or []), r.start_time, r.end_time) for r in runs
+                         if r.start_time is not None and r.end_time is not None)

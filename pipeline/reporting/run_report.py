@@ -93,24 +93,31 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 60:.1f} min" if seconds >= 90 else f"{seconds:.0f} s"
 
 
+NOT_RUN_HERE = "not run here"
+
+
 def provenance_section(r: ReportInputs) -> str:
     by_stage = {t.stage: t for t in r.timings}
     rows = []
     for s in r.locked:
-        t = by_stage.get(s.name) or by_stage.get(s.name.split("@")[0])
+        t = by_stage.get(s.name)
         outs = ", ".join(f"`{p}` {md5[:8]}" for p, md5 in s.outs.items())
-        rows.append([s.name, f"`{s.entry_md5[:12]}`", outs or "–", _duration(t.seconds) if t else None,
+        rows.append([s.name, f"`{s.entry_md5[:12]}`", outs or "–", _duration(t.seconds) if t else NOT_RUN_HERE,
                      t.finished if t else None])
-    total = sum(t.seconds for t in r.timings if any(t.stage == s.name for s in r.locked))
+    timed = [by_stage[s.name] for s in r.locked if s.name in by_stage]
+    total = sum(t.seconds for t in timed)
     changed = ([[f"`{k}`", json.dumps(v.get("old")), json.dumps(v.get("new"))]
                 for k, v in r.params_changed.items()])
     parts = ["## What produced this report",
              f"- git revision: `{r.revision}`",
              f"- machine: {r.machine}",
-             f"- stage wall time, summed over the last flow run of each stage: {_duration(total)}",
+             f"- stage wall time, summed over the last run of each stage: {_duration(total)} "
+             f"({len(timed)} of {len(r.locked)} stages)",
              "",
              "Stages as `dvc.lock` records them (entry md5: the stage's command, dependencies, params and "
-             "outputs together; wall time: the stage's last Prefect flow run):",
+             "outputs together; wall time: the stage's last run, its Prefect flow runs from the first start "
+             f"to the last end; {NOT_RUN_HERE}: the stage ran in another checkout, its outputs came through "
+             "DVC's cache, and its flow runs are in that checkout's Prefect database):",
              "",
              _table(["stage", "lock entry md5", "outputs (md5)", "wall time", "finished (UTC)"], rows),
              "",

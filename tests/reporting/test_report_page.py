@@ -7,16 +7,24 @@ import json
 import re
 import subprocess
 import sys
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import pytest
 
 from pipeline.errors import ConfigError
-from pipeline.orchestration import stage_flow
+from pipeline.orchestration import INVOCATION_TAG, STAGE_TAG, stage_flow, stage_name, tags
 from pipeline.reporting.dvc_plots import render_dvc_plots
 from pipeline.reporting.html_page import render_html
-from pipeline.reporting.run_record import FlowTiming, changed_params, flow_timings, locked_stages
-from pipeline.reporting.run_report import ReportInputs, example_images, read_inputs, render_markdown
+from pipeline.reporting.run_record import (
+    FlowTiming,
+    LockedStage,
+    changed_params,
+    flow_timings,
+    locked_stages,
+    stage_timings,
+)
+from pipeline.reporting.run_report import NOT_RUN_HERE, ReportInputs, example_images, read_inputs, render_markdown
 
 PNG = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
                     "1f15c4890000000d49444154789c6360f8ffff3f0005fe02fea7d6a4f50000000049454e44ae426082")
@@ -220,7 +228,39 @@ def _timings() -> list[FlowTiming]:
 
 
 @pytest.mark.sim   # Prefect flows on a temporary server (~18 s)
-def test_flow_timings_list_each_flows_last_run():
-    _timed()
+def test_flow_timings_time_each_stage_by_its_tags():
+    with tags(f"{STAGE_TAG}efficiency@half", f"{INVOCATION_TAG}one"):
+        _timed()
+        _timed()
+    _timed()      # untagged: no stage's
     timings = {t.stage: t for t in _timings()}
-    assert "timed" in timings and timings["timed"].seconds >= 0
+    assert list(timings) == ["efficiency@half"] and timings["efficiency@half"].seconds >= 0
+
+
+def test_stage_names_are_dvc_yaml_commands():
+    assert stage_name(["stages/align.py"]) == "align"
+    assert stage_name(["/repo/stages/efficiency.py", "quarter"]) == "efficiency@quarter"
+
+
+def test_stage_timings_span_the_last_run_of_each_stage():
+    t0 = datetime(2026, 12, 25, 9, 0, tzinfo=timezone.utc)
+    at = lambda minutes: t0 + timedelta(minutes=minutes)   # noqa: E731
+    stage, run = (lambda name: f"{STAGE_TAG}{name}"), (lambda k: f"{INVOCATION_TAG}{k}")
+    timings = stage_timings([
+        ([stage("efficiency@half"), run("a")], at(0), at(2)),       # an earlier run of the stage
+        ([stage("efficiency@half"), run("b")], at(10), at(13)),     # its last run: two flows (ours, the baseline)
+        ([run("b"), stage("efficiency@half")], at(13), at(16)),
+        ([stage("zero_shot"), run("c")], at(3), at(4)),             # runs baseline_flow, named by its stage
+        (["untagged"], at(20), at(30)),
+    ])
+    assert [(t.stage, t.seconds) for t in timings] == [("zero_shot", 60.0), ("efficiency@half", 360.0)]
+    assert timings[1].finished == at(16).isoformat(timespec="seconds")
+
+
+def test_provenance_says_which_stages_ran_elsewhere(tmp_path):
+    r = write_reports(tmp_path)
+    locked = [LockedStage("align", "a" * 32, {"models/qa": "b" * 32}), LockedStage("grasp", "c" * 32, {})]
+    text = render_markdown(report_inputs(r, locked=locked))
+    assert "| align | `aaaaaaaaaaaa` | `models/qa` bbbbbbbb | 25.0 min |" in text
+    assert f"| grasp | `cccccccccccc` | – | {NOT_RUN_HERE} | – |" in text
+    assert "25.0 min (1 of 2 stages)" in text
