@@ -27,10 +27,16 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from pipeline.grasping.cases import planning_cases, read_predictions, scenes_for_case  # noqa: E402
-from pipeline.grasping.grasp_flow import _runner, reset_worker  # noqa: E402
-from pipeline.grasping.metrics import per_family, summarise_episodes  # noqa: E402
-from pipeline.grasping.planners import GeometricPlanner  # noqa: E402
+from pipeline.grasping.cases import (  # noqa: E402
+    clutter_cases,
+    isolated_cases,
+    planning_cases,
+    read_predictions,
+    scenes_for_case,
+)
+from pipeline.grasping.grasp_flow import _runner, plan_episodes, reset_worker  # noqa: E402
+from pipeline.grasping.metrics import per_family, pick_benchmark_figures, summarise_episodes  # noqa: E402
+from pipeline.grasping.planners import ChosenObjectPlanner, GeometricPlanner  # noqa: E402
 from pipeline.params import load_params  # noqa: E402
 from pipeline.params.grasp import GraspParams  # noqa: E402
 from pipeline.vision.catalogue import read_catalogue  # noqa: E402
@@ -49,12 +55,34 @@ def variant(grasp: GraspParams, spec: str) -> GraspParams:
     return grasp.model_copy(update={key: value})
 
 
+def bench(runner, name: str, cases: list, annotations: list[dict], grasp: GraspParams, seed: int) -> dict:
+    """The stage's ``clutter`` or ``isolated`` grasp benchmark (the test scenes the planning
+    cases run in, as :func:`pipeline.grasping.grasp_flow.grasp_flow` picks them) under ``grasp``."""
+    worked = {spec.scene for spec in plan_episodes(cases, annotations, grasp, seed)}
+    benched = [a for a in annotations if f"{a['scene']}.json" in worked]
+    if name == "clutter":
+        chosen = clutter_cases(benched, grasp.clutter_picks, seed)
+        records = [runner.run(case, scene, ChosenObjectPlanner(case.object), "ground_truth").record()
+                   for case, scene in chosen]
+    else:
+        planner = GeometricPlanner(grasp.occlusion)
+        records = [runner.run(case, scene, planner, "ground_truth").record()
+                   for case, scene in isolated_cases(benched, grasp.isolated_poses, seed)]
+    figures = pick_benchmark_figures(records)
+    return {"picks": figures["picks"], "first_pick_success": [figures["first_pick_success"],
+                                                              figures["first_pick_success_ci95"]],
+            "failure_tally": figures["failure_tally"],
+            "per_family": {f: [v["operations"], v["success"]] for f, v in per_family(records).items()}}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variants", nargs="+", default=["default", "sim_hz=100", "sim_hz=200", "tilt_deg=0",
                                                                  "antipodal_deg=90"])
     parser.add_argument("--perception", choices=("ground_truth", "detector"), default="ground_truth")
     parser.add_argument("--detector", default=None, help="a trained detector (default: paths.detector)")
+    parser.add_argument("--bench", choices=("planning", "clutter", "isolated"), default="planning",
+                        help="the planning episodes, or one of the stage's grasp benchmarks")
     args = parser.parse_args()
     params = load_params()
     paths = params.paths
@@ -67,8 +95,13 @@ def main() -> int:
         reset_worker()
         detector = (args.detector or paths.detector) if args.perception == "detector" else None
         runner = _runner(classes, paths.objects, params.scenes, grasp, detector)
-        planner = GeometricPlanner(grasp.occlusion)
         start = time.perf_counter()
+        if args.bench != "planning":
+            print(json.dumps({"variant": spec, "bench": args.bench, **bench(runner, args.bench, cases, annotations,
+                                                                              grasp, params.seed),
+                              "seconds": round(time.perf_counter() - start, 1)}), flush=True)
+            continue
+        planner = GeometricPlanner(grasp.occlusion)
         records = [runner.run(case, scene, planner, args.perception).record() for case in cases
                    for scene in scenes_for_case(case, annotations, grasp.cases, params.seed)]
         m = summarise_episodes(records, grasp.max_grasps_per_target)
