@@ -22,9 +22,7 @@ Families, so a failed pick can be retried another way:
 - ``floor``: straight down with the fingertips at the floor gap (a floor pinch, for flat
   parts and the lowest grips);
 - ``tilted``: the approach leans ``tilt_deg`` to either side of the closing axis (the
-  fingers close the same way), so the palm and finger roots clear a tall neighbour; only
-  where the object's local top stands above the leaning pad's whole lower edge (not for
-  flat parts: gaskets, rings and washers are squeezed by a pad's corner, if at all).
+  fingers close the same way), so the palm and finger roots clear a tall neighbour.
 
 A candidate is kept when its span fits ``max_width`` and no scene point (other objects,
 tray) lies inside either finger's box or the palm's, at the opening the executor opens the
@@ -263,10 +261,8 @@ def grasp_candidates(points: np.ndarray, scene: np.ndarray, params: GripperParam
                 family = "floor" if z_tip <= floor_tip + 1e-6 else "top"
                 found.append(GraspPose(np.array([*middle, z_tip + tip]), closing, _DOWN.copy(), width, score,
                                        family=family))
-                tip_middle = np.array([*middle, max(z_tip, floor_tip + dip)])
-                # leaning, the pad's lower edge slants by +-dip about its middle: the part must
-                # stand above all of it, or a flat part is squeezed by a corner (or not at all)
-                if params.tilt_deg > 0 and top >= tip_middle[2] + dip:
+                if params.tilt_deg > 0:
+                    tip_middle = np.array([*middle, max(z_tip, floor_tip + dip)])
                     for side in (-1.0, 1.0):
                         approach = tilted(_DOWN, closing, params.tilt_deg, side)
                         found.append(GraspPose(tip_middle - tip * approach, closing, approach, width, score + 0.5,

@@ -201,16 +201,6 @@ def test_a_tall_neighbour_close_beside_a_low_part_leaves_only_grasps_leaning_awa
     assert all(g.approach[1] > 0 for g in free)              # the palm leans away from the neighbour (-y)
 
 
-def test_flat_parts_get_no_tilted_grasps():
-    # leaning 20 deg, a 22 mm pad's lower edge slants 3.8 mm about its middle, which stands at
-    # least that far above the floor gap: a 3 mm washer would be squeezed by a corner
-    lean = GRIPPER.model_copy(update={"tilt_deg": 20})
-    flat = grasp_candidates(box_points((0.0, 0.0), (30, 30, 3), step_mm=0.5), np.zeros((0, 3)), lean)
-    tall = grasp_candidates(box_points((0.0, 0.0), (30, 30, 12), step_mm=0.5), np.zeros((0, 3)), lean)
-    assert flat and "tilted" not in {g.family for g in flat}
-    assert "tilted" in {g.family for g in tall}
-
-
 def test_retries_move_to_the_next_family_then_to_each_familys_next_grasp():
     def grasp(family: str, score: float) -> GraspPose:
         return GraspPose(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 0, -1.0]), 0.02, score, family=family)
