@@ -65,7 +65,7 @@ def main() -> int:
         crops = joined(base, *per_view[:k])
         net, report = train_classifier(crops, val, classes, c.width, epochs, c.batch, c.lr, params.seed,
                                        device=params.detector.device)
-        predicted = class_probabilities(net, test).argmax(1)
+        predicted = class_probabilities(net, test, rotations=c.rotations).argmax(1)   # as the detector names
         per_class = [float((predicted[test.labels == label] == label).mean()) for label in np.unique(test.labels)]
         print(f"| {k} | {len(crops)} | {report['seconds']} | {report['val_accuracy']:.3f} | "
               f"{float((predicted == test.labels).mean()):.3f} | {np.mean(per_class):.3f} |", flush=True)

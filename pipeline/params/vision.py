@@ -101,6 +101,7 @@ class ClassifierParams(Section):
     epochs: Annotated[int, Field(ge=1)]
     batch: Annotated[int, Field(ge=1)]
     lr: Annotated[float, Field(gt=0)]                        # peak of the one-cycle schedule (AdamW)
+    rotations: Annotated[int, Field(ge=1, le=4)]             # quarter turns of a crop averaged at inference
     first_stage_masks: bool            # also train on the first stage's own masks of the train split (matched
                                        # to a true mask), not only on the true masks
 

@@ -9,8 +9,12 @@ Architecture (a small VGG-style net)::
     crop (B, 5, S, S) -> 4 x [conv3x3-BN-ReLU, conv3x3-BN-ReLU, maxpool2]  (widths w, 2w, 4w, 4w)
                       -> global mean (B, 4w) ++ scale (B, 1) -> Linear-ReLU-Dropout -> Linear (B, classes)
 
+A top view has no up: training turns and flips each batch at random, and at inference the
+probabilities may be averaged over ``rotations`` quarter turns of each crop (test-time
+augmentation, stored with the network).
+
 Stored as ``classifier.safetensors`` with ``classifier.json`` (class names in logit order,
-crop size, width), so loading unpickles nothing.
+crop size, width, rotations), so loading unpickles nothing.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -108,36 +113,58 @@ def train_classifier(train: Crops, val: Crops, classes: list[str], width: int, e
 
 
 @torch.no_grad()
-def class_probabilities(net: PartClassifier, crops: Crops, batch: int = 256) -> np.ndarray:
-    """(N, classes) softmax probabilities of ``crops``, on the device the network is on."""
+def class_probabilities(net: PartClassifier, crops: Crops, batch: int = 256, rotations: int = 1) -> np.ndarray:
+    """(N, classes) softmax probabilities of ``crops``, on the device the network is on,
+    averaged over the first ``rotations`` quarter turns of each crop (1: the crop as it is;
+    4: every turn, what a top view cannot tell apart)."""
+    if not 1 <= rotations <= 4:
+        raise ClassifierError(f"rotations must be 1 to 4 quarter turns, got {rotations}")
     net.eval()
     device = next(net.parameters()).device
-    out = [torch.softmax(net(torch.from_numpy(crops.images[k:k + batch]).to(device),
-                             torch.from_numpy(crops.scales[k:k + batch]).to(device)), dim=1).cpu()
-           for k in range(0, len(crops), batch)]
+    out = []
+    for k in range(0, len(crops), batch):
+        images = torch.from_numpy(crops.images[k:k + batch]).to(device)           # (B, 5, S, S)
+        scales = torch.from_numpy(crops.scales[k:k + batch]).to(device)           # (B,)
+        turns = [torch.softmax(net(torch.rot90(images, turn, dims=(2, 3)), scales), dim=1) for turn in range(rotations)]
+        out.append(torch.stack(turns).mean(0).cpu())                               # (B, classes)
     return torch.cat(out).numpy() if out else np.zeros((0, net.head[-1].out_features), np.float32)
 
 
-def classifier_accuracy(net: PartClassifier, crops: Crops) -> float | None:
-    """Top-1 accuracy on labelled ``crops`` (None when there are none)."""
+def classifier_accuracy(net: PartClassifier, crops: Crops, rotations: int = 1) -> float | None:
+    """Top-1 accuracy on labelled ``crops`` (None when there are none), the probabilities
+    averaged over ``rotations`` quarter turns (:func:`class_probabilities`)."""
     if not len(crops):
         return None
-    return float((class_probabilities(net, crops).argmax(1) == crops.labels).mean())
+    return float((class_probabilities(net, crops, rotations=rotations).argmax(1) == crops.labels).mean())
 
 
-def save_classifier(net: PartClassifier, classes: list[str], size: int, width: int, out: Path) -> None:
+@dataclass(frozen=True)
+class SavedClassifier:
+    """A part classifier as :func:`load_classifier` reads it back."""
+
+    net: PartClassifier       # eval mode, on the CPU
+    classes: list[str]        # in logit order
+    crop_px: int              # the crops' side
+    rotations: int            # quarter turns averaged at inference (:func:`class_probabilities`)
+
+
+def save_classifier(net: PartClassifier, classes: list[str], size: int, width: int, out: Path,
+                    rotations: int = 1) -> None:
     """``classifier.safetensors`` + ``classifier.json`` into the directory ``out``."""
     save_file({k: v.contiguous() for k, v in net.state_dict().items()}, str(out / WEIGHTS_FILE))
-    atomic_write_json(out / META_FILE, {"classes": classes, "crop_px": size, "width": width})
+    atomic_write_json(out / META_FILE, {"classes": classes, "crop_px": size, "width": width, "rotations": rotations})
 
 
-def load_classifier(directory: Path) -> tuple[PartClassifier, list[str], int]:
-    """The classifier saved in ``directory``: network (eval mode), class names, crop size."""
+def load_classifier(directory: Path) -> SavedClassifier:
+    """The classifier saved in ``directory`` (one saved before rotations were stored: 1)."""
     try:
         meta = json.loads((directory / META_FILE).read_text())
         state = load_file(str(directory / WEIGHTS_FILE))
         net = PartClassifier(len(meta["classes"]), int(meta["width"]))
         net.load_state_dict(state)
+        rotations = int(meta.get("rotations", 1))
     except (OSError, ValueError, KeyError, RuntimeError) as e:
         raise ClassifierError(f"{directory}: not a trained part classifier ({e}); run `dvc repro detector`") from None
-    return net.eval(), list(meta["classes"]), int(meta["crop_px"])
+    if not 1 <= rotations <= 4:
+        raise ClassifierError(f"{directory / META_FILE}: rotations must be 1 to 4 quarter turns, got {rotations}")
+    return SavedClassifier(net.eval(), list(meta["classes"]), int(meta["crop_px"]), rotations)

@@ -254,12 +254,14 @@ class Detector:
         self.model.model = net.to(torch.device(device)).eval()
         self.device = device
         self.classifier = None
+        self.rotations = 1           # two-stage: quarter turns the classifier averages
         if self.design == "two_stage":
             from pipeline.vision.classifier import load_classifier
 
-            self.classifier, classes, self.crop_px = load_classifier(directory)
+            saved = load_classifier(directory)
+            self.classifier, self.crop_px, self.rotations = saved.net, saved.crop_px, saved.rotations
             self.classifier.to(torch.device(device))
-            if classes != [self.names[k] for k in sorted(self.names)]:
+            if saved.classes != [self.names[k] for k in sorted(self.names)]:
                 raise DetectorError(f"{directory}: the part classifier's classes differ from {META_FILE}'s names")
         self.proposals = None
         if meta.get("depth_proposals"):
@@ -311,7 +313,8 @@ class Detector:
     def probabilities(self, found: list[tuple[int, float, tuple, np.ndarray]], image_bgr: np.ndarray,
                       depth_mm: np.ndarray | None) -> np.ndarray:
         """Two-stage: the part classifier's (N, classes) probabilities for :meth:`find`'s N
-        masks, from their RGB-D crops of the frame (``depth_mm`` (H, W) millimetres)."""
+        masks, from their RGB-D crops of the frame (``depth_mm`` (H, W) millimetres),
+        averaged over the classifier's stored quarter turns."""
         if self.classifier is None:
             raise DetectorError("a one-stage detector has no part classifier")
         if depth_mm is None:
@@ -321,7 +324,7 @@ class Detector:
 
         crops = stack_crops([object_crop(image_bgr, depth_mm, m, self.crop_px) for _, _, _, m in found],
                             [-1] * len(found), self.crop_px)
-        return class_probabilities(self.classifier, crops)
+        return class_probabilities(self.classifier, crops, rotations=self.rotations)
 
 
 def objects_of(found: list[tuple[int, float, tuple, np.ndarray]]) -> list[Detection]:

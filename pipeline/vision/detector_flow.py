@@ -84,7 +84,7 @@ def build_detector(data: Path, params: DetectorParams, seed: int, run_dir: Path,
             f"{c.epochs} epochs)")
         net, report["classifier"] = train_classifier(crops["train"], crops["val"], classes, c.width, c.epochs,
                                                      c.batch, c.lr, seed, device=params.device, log=log)
-        save_classifier(net, classes, c.crop_px, c.width, out)
+        save_classifier(net, classes, c.crop_px, c.width, out, rotations=c.rotations)
     return report
 
 
@@ -109,7 +109,8 @@ def score_detector(detector_dir: Path, data: Path, split: str, params: DetectorP
                                                          class_agnostic=two_stage).items() if k != "per_class"}
     if two_stage:
         scores["classifier_accuracy"] = classifier_accuracy(detector.classifier,
-                                                            view_crops(views, classes, detector.crop_px))
+                                                            view_crops(views, classes, detector.crop_px),
+                                                            rotations=detector.rotations)
     return scores
 
 

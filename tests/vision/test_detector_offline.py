@@ -83,7 +83,7 @@ def _params(weights, design: str = "one_stage"):
                           small_part_mm=20,
                           base=DetectorBaseParams(path="models/base/detector", md5=None),
                           classifier=ClassifierParams(crop_px=16, width=4, epochs=2, batch=4, lr=0.01,
-                                                      first_stage_masks=True),
+                                                      rotations=4, first_stage_masks=True),
                           depth_proposals=DepthProposalParams(enabled=True, floor_tolerance_mm=1.0, min_height_mm=1.0,
                                                               jump_mm=3.0, close_px=3, min_pixels=4, objectness=0.5,
                                                               overlap_iou=0.5))
