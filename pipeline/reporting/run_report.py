@@ -93,7 +93,7 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 60:.1f} min" if seconds >= 90 else f"{seconds:.0f} s"
 
 
-NOT_RUN_HERE = "not run here"
+NO_FLOW_RUN = "no flow run"   # a stage the Prefect history has no completed flow run of
 
 
 def provenance_section(r: ReportInputs) -> str:
@@ -102,7 +102,7 @@ def provenance_section(r: ReportInputs) -> str:
     for s in r.locked:
         t = by_stage.get(s.name)
         outs = ", ".join(f"`{p}` {md5[:8]}" for p, md5 in s.outs.items())
-        rows.append([s.name, f"`{s.entry_md5[:12]}`", outs or "–", _duration(t.seconds) if t else NOT_RUN_HERE,
+        rows.append([s.name, f"`{s.entry_md5[:12]}`", outs or "–", _duration(t.seconds) if t else NO_FLOW_RUN,
                      t.finished if t else None])
     timed = [by_stage[s.name] for s in r.locked if s.name in by_stage]
     total = sum(t.seconds for t in timed)
@@ -116,8 +116,9 @@ def provenance_section(r: ReportInputs) -> str:
              "",
              "Stages as `dvc.lock` records them (entry md5: the stage's command, dependencies, params and "
              "outputs together; wall time: the stage's last run, its Prefect flow runs from the first start "
-             f"to the last end; {NOT_RUN_HERE}: the stage ran in another checkout, its outputs came through "
-             "DVC's cache, and its flow runs are in that checkout's Prefect database):",
+             f"to the last end; {NO_FLOW_RUN}: the stage's work runs no Prefect flow (plain Python, e.g. objects and "
+             "compare), or it ran in another checkout (its outputs came through DVC's cache, "
+             "its flow runs are in that checkout's Prefect database), or it is the stage writing this page):",
              "",
              _table(["stage", "lock entry md5", "outputs (md5)", "wall time", "finished (UTC)"], rows),
              "",

@@ -24,7 +24,7 @@ from pipeline.reporting.run_record import (
     locked_stages,
     stage_timings,
 )
-from pipeline.reporting.run_report import NOT_RUN_HERE, ReportInputs, example_images, read_inputs, render_markdown
+from pipeline.reporting.run_report import NO_FLOW_RUN, ReportInputs, example_images, read_inputs, render_markdown
 
 PNG = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
                     "1f15c4890000000d49444154789c6360f8ffff3f0005fe02fea7d6a4f50000000049454e44ae426082")
@@ -262,5 +262,5 @@ def test_provenance_says_which_stages_ran_elsewhere(tmp_path):
     locked = [LockedStage("align", "a" * 32, {"models/qa": "b" * 32}), LockedStage("grasp", "c" * 32, {})]
     text = render_markdown(report_inputs(r, locked=locked))
     assert "| align | `aaaaaaaaaaaa` | `models/qa` bbbbbbbb | 25.0 min |" in text
-    assert f"| grasp | `cccccccccccc` | – | {NOT_RUN_HERE} | – |" in text
+    assert f"| grasp | `cccccccccccc` | – | {NO_FLOW_RUN} | – |" in text
     assert "25.0 min (1 of 2 stages)" in text
