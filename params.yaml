@@ -309,9 +309,9 @@ detector:                    # stage detector: ultralytics YOLO11 segmentation, 
     batch: 64
     lr: 0.003                # peak of the one-cycle schedule (AdamW)
     rotations: 4             # quarter turns of each crop whose probabilities are averaged at inference (a top view
-                             # has no up; 1: none). At 668db63's detector, test: 1 -> 4: mask mAP50 0.265 -> 0.286,
-                             # small parts 0.243 -> 0.279, classifier accuracy 0.563 -> 0.587; 8 (with flips) 0.284;
-                             # ~1.5 ms a crop more (docs/vision.md)
+                             # has no up; 1: none). Test split, 1 -> 4 on one detector (benchmarks/classifier_rotations.py):
+                             # mask mAP50 0.277 -> 0.285, classifier accuracy 0.567 -> 0.579 (bef3498's); 0.265 -> 0.286,
+                             # 0.563 -> 0.587 (668db63's); ~1.5 ms a crop more (docs/vision.md)
     first_stage_masks: true  # also train on the first stage's own masks of the train split (confidence >= 0.1,
                              # IoU >= 0.5 with a true mask, whose class they take), not only on the true masks
   depth_proposals:           # two_stage: masks found in the depth frame too (pipeline/vision/depth_proposals.py):
