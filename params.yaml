@@ -393,10 +393,12 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
                              # friction cone (pads 2.0 and parts 0.8 average to 1.4, 54 deg); 30 and 45 held
                              # fewer picks in benchmarks/grasp_ablation.py (docs/grasping.md)
     tilt_deg: 20             # the tilted family leans the approach this far off vertical, to either side (0: off)
-  occlusion:                 # the geometric planner's "lies on" estimate from masks and depth
-    border_px: 3
-    height_margin_mm: 4.0
-    min_overlap: 0.3
+  occlusion:                 # the geometric planner's "lies on" estimate from masks and depth; chosen on the train
+                             # scenes by benchmarks/perceived_relation.py (docs/grasping.md "The perceived relation")
+    border_px: 3             # masks this close touch
+    height_margin_mm: 3.0    # one is above the other along their border by more than this (4.0 until this rule) ...
+    min_overlap: 0.1         # ... and this share of its pixels lie in the other's convex hull (0.3 until this
+                             # rule, which saw 16 % of the true pairs and was right on 16-20 % of buried targets)
   mllm:                      # the mllm planner (off unless planners lists it)
     endpoint: null           # OpenAI-compatible base URL, e.g. http://127.0.0.1:8000/v1
     model: ""

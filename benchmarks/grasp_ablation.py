@@ -2,8 +2,9 @@
 
 Runs the default profile's planning cases (every run of each, as the grasp stage does) with
 the geometric planner, ground-truth perception (``--perception detector``: the trained
-detector in ``--detector``, default params.yaml's paths.detector) and the physical executor, once per variant
-of ``grasp`` params (``key=value`` over ``grasp.gripper`` or ``grasp``), and prints per
+detector in ``--detector``, default params.yaml's paths.detector) and the physical executor (``--executor
+teleport``: the perfect grasp), once per variant of ``grasp`` params (``key=value[,key=value]`` over
+``grasp.gripper``, ``grasp.occlusion`` or ``grasp``), and prints per
 variant the grasp operations, grasp success, target success and OPR with their 95 %
 intervals (the share of clearing picks and the decision OPR too), the failure tally,
 operations and success per grasp family, and seconds.
@@ -11,7 +12,7 @@ operations and success per grasp family, and seconds.
 (``dvc repro evaluate scenes``).
 
     .venv/bin/python benchmarks/grasp_ablation.py [--variants default sim_hz=100 sim_hz=200 tilt_deg=0 antipodal_deg=90]
-        [--perception ground_truth|detector] [--detector models/detector]
+        [--perception ground_truth|detector] [--detector models/detector] [--executor physical|teleport]
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from pipeline.grasping.cases import (  # noqa: E402
     read_predictions,
     scenes_for_case,
 )
+from pipeline.grasping.choices import EXECUTORS  # noqa: E402
 from pipeline.grasping.grasp_flow import _runner, plan_episodes, reset_worker  # noqa: E402
 from pipeline.grasping.metrics import per_family, pick_benchmark_figures, summarise_episodes  # noqa: E402
 from pipeline.grasping.planners import ChosenObjectPlanner, GeometricPlanner  # noqa: E402
@@ -41,18 +43,25 @@ from pipeline.params import load_params  # noqa: E402
 from pipeline.params.grasp import GraspParams  # noqa: E402
 from pipeline.vision.catalogue import read_catalogue  # noqa: E402
 
+SECTIONS = ("gripper", "occlusion")   # grasp's sub-sections a variant's key may name
+
 
 def variant(grasp: GraspParams, spec: str) -> GraspParams:
-    """``grasp`` with one ``key=value`` changed (a gripper key, else a grasp key)."""
+    """``grasp`` with the ``key=value`` pairs of ``spec`` changed (comma-separated; a key of
+    a :data:`SECTIONS` sub-section, else a grasp key)."""
     if spec == "default":
         return grasp
-    key, _, text = spec.partition("=")
-    value = yaml.safe_load(text)
-    if key in GraspParams.model_fields["gripper"].annotation.model_fields:
-        return grasp.model_copy(update={"gripper": grasp.gripper.model_copy(update={key: value})})
-    if key not in GraspParams.model_fields:
-        raise SystemExit(f"error: {key}: not a grasp or grasp.gripper key")
-    return grasp.model_copy(update={key: value})
+    for change in spec.split(","):
+        key, _, text = change.partition("=")
+        value = yaml.safe_load(text)
+        section = next((s for s in SECTIONS if key in GraspParams.model_fields[s].annotation.model_fields), None)
+        if section is not None:
+            grasp = grasp.model_copy(update={section: getattr(grasp, section).model_copy(update={key: value})})
+        elif key in GraspParams.model_fields:
+            grasp = grasp.model_copy(update={key: value})
+        else:
+            raise SystemExit(f"error: {key}: not a grasp, grasp.gripper or grasp.occlusion key")
+    return grasp
 
 
 def bench(runner, name: str, cases: list, annotations: list[dict], grasp: GraspParams, seed: int) -> dict:
@@ -81,6 +90,7 @@ def main() -> int:
                                                                  "antipodal_deg=90"])
     parser.add_argument("--perception", choices=("ground_truth", "detector"), default="ground_truth")
     parser.add_argument("--detector", default=None, help="a trained detector (default: paths.detector)")
+    parser.add_argument("--executor", choices=EXECUTORS, default="physical", help="how chosen objects leave the tray")
     parser.add_argument("--bench", choices=("planning", "clutter", "isolated"), default="planning",
                         help="the planning episodes, or one of the stage's grasp benchmarks")
     args = parser.parse_args()
@@ -102,10 +112,11 @@ def main() -> int:
                               "seconds": round(time.perf_counter() - start, 1)}), flush=True)
             continue
         planner = GeometricPlanner(grasp.occlusion)
-        records = [runner.run(case, scene, planner, args.perception).record() for case in cases
+        records = [runner.run(case, scene, planner, args.perception, args.executor).record() for case in cases
                    for scene in scenes_for_case(case, annotations, grasp.cases, params.seed)]
         m = summarise_episodes(records, grasp.max_grasps_per_target)
-        print(json.dumps({"variant": spec, "perception": args.perception, "detector": detector,
+        print(json.dumps({"variant": spec, "perception": args.perception, "executor": args.executor,
+                          "detector": detector,
                           "episodes": m["episodes"], "grasp_operations": m["grasp_operations"],
                           **{k: [m[k], m[f"{k}_ci95"]] for k in ("grasp_success", "clearing", "target_success", "opr",
                                                                  "opr_decision", "target_recall")},

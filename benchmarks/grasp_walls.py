@@ -28,7 +28,6 @@ sys.path.insert(0, str(REPO))
 
 from pipeline.grasping.cases import PLANNING_KINDS  # noqa: E402
 from pipeline.grasping.episode import FLOOR_POINT_M, MIN_PIXELS, capture  # noqa: E402
-from pipeline.grasping.execution import Executor  # noqa: E402
 from pipeline.grasping.grasp_flow import _runner  # noqa: E402
 from pipeline.grasping.grasp_pose import grasp_candidates, gripper_collisions  # noqa: E402
 from pipeline.grasping.perception import ground_truth_percepts  # noqa: E402
@@ -57,10 +56,8 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|---|")
     for scene, truth in failed:
         annotation = json.loads((Path(paths.scenes) / "annotations" / f"{scene}.json").read_text())
-        env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
-        runner.executor = executor = Executor(env, grasp.place_xyz_m, grasp.lift_m, grasp.gripper)
-        runner._settle(grasp.settle_s)
-        executor.go_to_place()
+        runner.start(annotation)
+        executor = runner.executor
         observation = capture(env)
         points = observation.points()
         mine = [p for p in ground_truth_percepts(observation, base.names, MIN_PIXELS) if p.truth == truth]

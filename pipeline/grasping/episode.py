@@ -194,12 +194,8 @@ class EpisodeRunner:
             executor: str = "physical", frames: bool = False) -> EpisodeResult:
         """One episode of ``case`` in the scene ``annotation`` (see the module docstring);
         ``executor`` teleport removes each chosen object without a grasp."""
-        torch.manual_seed(0)
         self.prior = family_classes(self.base.config.classes, case.product) if self.params.product_prior else None
-        self.env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
-        self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m, self.params.gripper)
-        self._settle(self.params.settle_s)
-        self.executor.go_to_place()
+        self.start(annotation)
         memory = FailureMemory()
         budget = case.budget or self.params.max_grasps_per_target
         clearing = self.params.clear_above_contacts if case.kind in PLANNING_KINDS and executor == "physical" else None
@@ -225,6 +221,15 @@ class EpisodeRunner:
             result.frames.append(_frame(capture(self.env), [], None, "end: " + ", ".join(
                 f"{t} {'held' if r else 'not reached'}" for t, r in zip(case.targets, result.reached, strict=True))))
         return result
+
+    def start(self, annotation: dict) -> None:
+        """Rebuild the scene ``annotation``, let it settle ``settle_s`` and park the arm at the
+        place pose, out of the camera's view: the state of an episode's first picture."""
+        torch.manual_seed(0)
+        self.env.reset(seed=0, options={"reconfigure": True, "scene": annotation})
+        self.executor = Executor(self.env, self.params.place_xyz_m, self.params.lift_m, self.params.gripper)
+        self._settle(self.params.settle_s)
+        self.executor.go_to_place()
 
     def _copies(self, target: str) -> list[int]:
         return [k for k in self.base.in_scene if self.base.names[k] == target]

@@ -12,7 +12,7 @@ from pipeline.grasping.perception import Observation, Percept
 from pipeline.grasping.planners import GeometricPlanner, OraclePlanner, PlanningState
 from pipeline.params.grasp import OcclusionParams
 
-PARAMS = OcclusionParams(border_px=3, height_margin_mm=4.0, min_overlap=0.3)
+PARAMS = OcclusionParams(border_px=3, height_margin_mm=3.0, min_overlap=0.1)
 SHAPE = (120, 160)
 
 
@@ -66,6 +66,16 @@ def test_three_object_stack_in_order_and_a_tall_neighbour_is_left_alone():
              "tower": (20, 112, 100, 150, 0.080)}      # beside the plate, taller, touching it
     assert removal_order(boxes, "plate") == ["cap", "block", "plate"]
     assert removal_order(boxes, "block") == ["cap", "block"]
+
+
+def test_a_long_bar_across_a_small_block_lies_on_it():
+    """A seventh of the bar lies over the block's footprint: the rule before
+    (``min_overlap`` 0.3 of the upper object's pixels) took it for a neighbour."""
+    boxes = {"block": (50, 60, 70, 80, 0.030), "bar": (55, 10, 65, 150, 0.040)}
+    masks, heights = [p.mask for p in state(boxes, "block").percepts], render(boxes)[1]
+    assert perceived_relation(masks, heights, PARAMS) == {(1, 0)}
+    assert perceived_relation(masks, heights, PARAMS.model_copy(update={"min_overlap": 0.3})) == set()
+    assert removal_order(boxes, "block") == ["bar", "block"]
 
 
 def test_a_hidden_target_makes_the_planner_dig_under_the_largest_free_object():
