@@ -396,9 +396,12 @@ grasp:                       # stage grasp: QA answers -> grasp plans run by a P
   occlusion:                 # the geometric planner's "lies on" estimate from masks and depth; chosen on the train
                              # scenes by benchmarks/perceived_relation.py (docs/grasping.md "The perceived relation")
     border_px: 3             # masks this close touch
-    height_margin_mm: 3.0    # one is above the other along their border by more than this (4.0 until this rule) ...
-    min_overlap: 0.1         # ... and this share of its pixels lie in the other's convex hull (0.3 until this
-                             # rule, which saw 16 % of the true pairs and was right on 16-20 % of buried targets)
+    height_margin_mm: 3.0    # one lies on the other when higher along their border by more than this (4.0 until
+                             # 2026-12-25) ...
+    max_step_mm: 20.0        # ... and by no more than this (a tool higher than that over another bridges it; none
+                             # until 2026-12-25) ...
+    min_overlap: 0.05        # ... and this share of its pixels lie in the other's convex hull (0.3 until 2026-12-25,
+                             # which saw 16 % of the true pairs and was right on 16-20 % of buried targets)
   mllm:                      # the mllm planner (off unless planners lists it)
     endpoint: null           # OpenAI-compatible base URL, e.g. http://127.0.0.1:8000/v1
     model: ""

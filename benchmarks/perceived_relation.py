@@ -22,7 +22,7 @@ these; this scores the rule on every object of every scene instead of the cases'
 About 2 s a scene on 2 cores (mostly the settling); tune on train, report on test.
 
     .venv/bin/python benchmarks/perceived_relation.py [--splits train test] [--variants none default
-        height_margin_mm=4,min_overlap=0.3]
+        height_margin_mm=4,max_step_mm=1000,min_overlap=0.3]
 """
 
 from __future__ import annotations
@@ -124,8 +124,8 @@ def variant(params: OcclusionParams, spec: str) -> OcclusionParams | None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--splits", nargs="+", default=["train", "test"])
-    parser.add_argument("--variants", nargs="+", default=["none", "default", "height_margin_mm=4,min_overlap=0.3",
-                                                                 "min_overlap=0"])
+    parser.add_argument("--variants", nargs="+", default=["none", "default", "max_step_mm=1000",
+                                                                 "height_margin_mm=4,max_step_mm=1000,min_overlap=0.3"])
     parser.add_argument("--limit", type=int, default=None, help="at most this many scenes a split")
     args = parser.parse_args()
     params = load_params()

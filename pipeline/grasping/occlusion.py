@@ -86,12 +86,13 @@ def perceived_relation(masks: list[np.ndarray], heights: np.ndarray, params: Occ
 
     ``heights`` is the (H, W) world height of every pixel. Masks i and j are in the
     relation when (1) they touch (within ``border_px``), (2) along their shared border i is
-    higher than j by more than ``height_margin_mm`` (median heights of the two border
-    bands), and (3) at least ``min_overlap`` of i's pixels lie within the convex hull of
-    j's, so i is over j's footprint rather than standing beside it.
+    higher than j by more than ``height_margin_mm`` and at most ``max_step_mm`` (median
+    heights of the two border bands; higher, i bridges over j, resting elsewhere, or is a
+    tall neighbour), and (3) at least ``min_overlap`` of i's pixels lie within the convex
+    hull of j's, so i is over j's footprint rather than standing beside it.
     """
     n = len(masks)
-    margin = params.height_margin_mm * 1e-3
+    margin, step = params.height_margin_mm * 1e-3, params.max_step_mm * 1e-3
     rings = [_ring(m, params.border_px) for m in masks]
     hulls: dict[int, np.ndarray] = {}
     relation: set[tuple[int, int]] = set()
@@ -101,7 +102,7 @@ def perceived_relation(masks: list[np.ndarray], heights: np.ndarray, params: Occ
             if not band_i.any() or not band_j.any():
                 continue
             zi, zj = float(np.median(heights[band_i])), float(np.median(heights[band_j]))
-            if abs(zi - zj) <= margin:
+            if not margin < abs(zi - zj) <= step:
                 continue
             upper, lower = (i, j) if zi > zj else (j, i)
             if lower not in hulls:

@@ -50,6 +50,7 @@ class OcclusionParams(Section):
 
     border_px: Annotated[int, Field(ge=1)]            # masks closer than this many pixels touch
     height_margin_mm: Annotated[float, Field(ge=0)]   # an object is above another when higher by this ...
+    max_step_mm: Annotated[float, Field(gt=0)]        # ... but by no more (higher, it bridges over it) ...
     min_overlap: Annotated[float, Field(ge=0, le=1)]  # ... and this share of its points lie over the other
 
 

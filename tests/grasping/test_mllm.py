@@ -60,7 +60,8 @@ def server():
 def planner_for(server: ChatServer) -> MllmPlanner:
     params = MllmParams(endpoint=server.url, model="test-vlm", api_key_env="ASSEMMATE_TEST_KEY", timeout_s=5,
                         max_reply_bytes=2048)
-    return MllmPlanner(params, GeometricPlanner(OcclusionParams(border_px=3, height_margin_mm=4.0, min_overlap=0.3)))
+    occlusion = OcclusionParams(border_px=3, height_margin_mm=3.0, max_step_mm=20.0, min_overlap=0.05)
+    return MllmPlanner(params, GeometricPlanner(occlusion))
 
 
 def choose(server: ChatServer, reply: tuple[int, str | bytes]):

@@ -12,7 +12,7 @@ from pipeline.grasping.perception import Observation, Percept
 from pipeline.grasping.planners import GeometricPlanner, OraclePlanner, PlanningState
 from pipeline.params.grasp import OcclusionParams
 
-PARAMS = OcclusionParams(border_px=3, height_margin_mm=3.0, min_overlap=0.1)
+PARAMS = OcclusionParams(border_px=3, height_margin_mm=3.0, max_step_mm=20.0, min_overlap=0.05)
 SHAPE = (120, 160)
 
 
@@ -61,8 +61,8 @@ def test_two_object_stack_removes_the_top_one_first():
 
 def test_three_object_stack_in_order_and_a_tall_neighbour_is_left_alone():
     boxes = {"plate": (20, 20, 100, 110, 0.010),       # on the floor
-             "block": (35, 35, 85, 95, 0.040),         # on the plate
-             "cap": (50, 50, 70, 80, 0.055),           # on the block
+             "block": (35, 35, 85, 95, 0.025),         # on the plate
+             "cap": (50, 50, 70, 80, 0.040),           # on the block
              "tower": (20, 112, 100, 150, 0.080)}      # beside the plate, taller, touching it
     assert removal_order(boxes, "plate") == ["cap", "block", "plate"]
     assert removal_order(boxes, "block") == ["cap", "block"]
@@ -76,6 +76,16 @@ def test_a_long_bar_across_a_small_block_lies_on_it():
     assert perceived_relation(masks, heights, PARAMS) == {(1, 0)}
     assert perceived_relation(masks, heights, PARAMS.model_copy(update={"min_overlap": 0.3})) == set()
     assert removal_order(boxes, "block") == ["bar", "block"]
+
+
+def test_a_bar_far_above_a_block_bridges_it():
+    """30 mm over the block along their border: the bar rests elsewhere (on a tall part
+    out of the picture), so the block is free."""
+    boxes = {"block": (50, 60, 70, 80, 0.010), "bar": (55, 10, 65, 150, 0.040)}
+    masks, heights = [p.mask for p in state(boxes, "block").percepts], render(boxes)[1]
+    assert perceived_relation(masks, heights, PARAMS) == set()
+    assert perceived_relation(masks, heights, PARAMS.model_copy(update={"max_step_mm": 40.0})) == {(1, 0)}
+    assert removal_order(boxes, "block") == ["block"]
 
 
 def test_a_hidden_target_makes_the_planner_dig_under_the_largest_free_object():
