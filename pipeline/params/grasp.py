@@ -108,6 +108,10 @@ class GraspParams(Section):
         if self.target_conf is not None and self.target_conf >= self.detector_conf:
             raise FieldError("target_conf", f"must be below detector_conf ({self.detector_conf}), got "
                                             f"{self.target_conf}")
+        margin, step = self.occlusion.height_margin_mm, self.occlusion.max_step_mm
+        if step <= margin:
+            raise FieldError("occlusion.max_step_mm",
+                             f"must be above occlusion.height_margin_mm ({margin}), got {step}")
         if "mllm" in self.planners and self.mllm.endpoint is None:
             raise FieldError("mllm.endpoint", "must be set when planners lists mllm, got None")
         return self

@@ -39,6 +39,8 @@ def test_the_choices_are_the_grasping_packages_own():
      "grasp.gripper.finger_depth_mm[1]: must be > 0, got -8"),
     (lambda d: d["grasp"]["gripper"].update(floor_gap_mm=-5), "grasp.gripper.floor_gap_mm: must be > -5, got -5"),
     (lambda d: d["grasp"]["occlusion"].update(min_overlap=2), "grasp.occlusion.min_overlap: must be in [0, 1], got 2"),
+    (lambda d: d["grasp"]["occlusion"].update(max_step_mm=2),
+     "grasp.occlusion.max_step_mm: must be above occlusion.height_margin_mm (3.0), got 2"),
     (lambda d: d["grasp"]["mllm"].update(endpoint="127.0.0.1:8000"),
      "grasp.mllm.endpoint: must be an http(s) URL, got '127.0.0.1:8000'"),
     (lambda d: d["grasp"]["mllm"].update(max_reply_bytes=100), "grasp.mllm.max_reply_bytes: must be >= 256, got 100"),
