@@ -43,7 +43,14 @@ sys.path.insert(0, str(REPO))
 from pipeline.grasping.episode import MIN_PIXELS, capture  # noqa: E402
 from pipeline.grasping.grasp_flow import _runner  # noqa: E402
 from pipeline.grasping.intervals import wilson  # noqa: E402
-from pipeline.grasping.occlusion import blockers, next_removal, optimal_next, perceived_relation, top_heights  # noqa: E402
+from pipeline.grasping.occlusion import (  # noqa: E402
+    blockers,
+    next_removal,
+    optimal_next,
+    pair_agreement,
+    perceived_relation,
+    top_heights,
+)
 from pipeline.grasping.perception import ground_truth_percepts  # noqa: E402
 from pipeline.params import load_params  # noqa: E402
 from pipeline.params.grasp import OcclusionParams  # noqa: E402
@@ -83,14 +90,10 @@ def score(scenes: list[View], params: OcclusionParams | None) -> dict:
     hits = perceived_n = true_n = 0
     right = total = buried_right = buried = 0
     for view in scenes:
-        seen = set(view.truth)
         truth = view.relation
         local = set() if params is None else perceived_relation(view.masks, view.heights, params)
-        perceived = {(view.truth[i], view.truth[j]) for i, j in local}
-        true_seen = {(i, j) for i, j in truth if i in seen and j in seen}
-        hits += len(perceived & true_seen)
-        perceived_n += len(perceived)
-        true_n += len(true_seen)
+        counts = pair_agreement({(view.truth[i], view.truth[j]) for i, j in local}, truth, set(view.truth))
+        perceived_n, true_n, hits = perceived_n + counts[0], true_n + counts[1], hits + counts[2]
         height = top_heights(view.masks, view.heights)
         for k, target in enumerate(view.truth):
             chosen = next_removal(local, [k], height)

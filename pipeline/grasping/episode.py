@@ -29,8 +29,15 @@ from pipeline.grasping.clearing import obstructing
 from pipeline.grasping.execution import Executor
 from pipeline.grasping.grasp_pose import GraspPose, by_family, clear_of, grasp_candidates, in_walls, shortlist
 from pipeline.grasping.metrics import DROPPED
-from pipeline.grasping.occlusion import blockers, free, optimal_next, perceived_relation
-from pipeline.grasping.perception import Observation, Percept, detector_percepts, ground_truth_percepts, target_seen
+from pipeline.grasping.occlusion import blockers, free, optimal_next, pair_agreement, perceived_relation
+from pipeline.grasping.perception import (
+    Observation,
+    Percept,
+    detector_percepts,
+    ground_truth_percepts,
+    objects_in_view,
+    target_seen,
+)
 from pipeline.grasping.planners import Planner, PlanningState
 from pipeline.grasping.task import CAMERA
 from pipeline.params.grasp import GraspParams
@@ -88,6 +95,8 @@ class Operation:
     contacts: int | None = None         # scene points the executed grasp's open gripper touched (0: collision-free)
     clears: str | None = None           # the planner's choice this pick makes room for (clearing.py; None: the
                                         # pick is the planner's choice)
+    relation_pairs: list[int] | None = None   # the geometric rule's "lies on" pairs on this frame's percepts against
+                                              # the simulator's: [perceived, true between objects in view, both]
 
     def record(self) -> dict:
         return dict(self.__dict__)
@@ -248,6 +257,9 @@ class EpisodeRunner:
         relation = set(self.base.support())           # the simulator's truth, for scoring and the oracle
         copies = self._copies(target)
         visible, found = target_seen(observation, seen, target, copies, MIN_PIXELS)
+        perceived = perceived_relation([p.mask for p in seen], points[..., 2], self.params.occlusion)
+        pairs = pair_agreement({(seen[i].truth, seen[j].truth) for i, j in perceived}, relation,
+                               objects_in_view(observation, MIN_PIXELS))
         state = PlanningState(observation, percepts, target, points[..., 2], relation,
                               {k: self.base.height(k) for k in self.base.in_scene},
                               {k: self.base.names[k] for k in self.base.in_scene}, unseen_ok=teleport)
@@ -264,7 +276,8 @@ class EpisodeRunner:
         operation = Operation(target, label, None if truth is None else self.base.names[truth],
                               truth is not None and truth in optimal_next(relation, copies),
                               False, None, "", choice.fallback, min(len(blockers(relation, t)) for t in copies), 0,
-                              truth_id=truth, target_visible=visible, target_found=found, clears=clears)
+                              truth_id=truth, target_visible=visible, target_found=found, clears=clears,
+                              relation_pairs=list(pairs))
         where = None if percept is None else _centre(points, percept)
         operation.attempt = 0 if where is None else memory.attempts(where)
         if teleport:

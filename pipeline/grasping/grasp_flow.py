@@ -160,7 +160,7 @@ def _flat(summary: dict) -> dict:
     """The headline figures as flat keys (``geometric/ground_truth/single/opr``,
     ``oracle/ground_truth@teleport/multi/opr``)."""
     keep = ("opr", "opr_decision", "avg_steps", "avg_steps_all", "grasp_success", "clearing", "target_success",
-            "target_recall")
+            "target_recall", "relation_precision", "relation_recall")
     return {f"{setting}/{kind}/{k}": v[k] for setting, kinds in summary.items()
             for kind, v in kinds.items() if kind != "all" for k in keep}
 

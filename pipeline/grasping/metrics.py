@@ -16,6 +16,11 @@ every grasp operation and target of its episodes (DESIGN.md):
 - ``target_recall``: operations whose frame showed a copy of the target (the simulator's
   segmentation) and whose percepts named one / operations whose frame showed one: what the
   perception lets the planner see of what it looks for;
+- ``relation_precision``, ``relation_recall``: the geometric planner's "lies on" rule on
+  each operation's percepts (:func:`pipeline.grasping.occlusion.perceived_relation`)
+  against the simulator's relation between the objects in view, pairs summed over the
+  operations: how well the planner sees what lies on what (through the detector's masks,
+  or the simulator's). A frame's pairs repeat in the next one, so their interval is narrow;
 - ``optimal_steps``: the shortest plan per target at its start (the scene's difficulty);
 - ``failure_tally``: every failed operation in one of :data:`FAILURES` (:func:`failure_kind`);
 - ``fallbacks``: ``mllm`` decisions that fell back to ``geometric``, by reason.
@@ -104,6 +109,10 @@ def summarise_episodes(records: list[dict], budget: int | None = None) -> dict:
     _with_rate(out, "target_success", sum(reached for _, reached, _ in targets), len(targets))
     visible = [o for o in operations if o.get("target_visible")]
     _with_rate(out, "target_recall", sum(bool(o.get("target_found")) for o in visible), len(visible))
+    pairs = [o["relation_pairs"] for o in operations if o.get("relation_pairs") is not None]
+    perceived, true, both = (sum(p[k] for p in pairs) for k in range(3))
+    _with_rate(out, "relation_precision", both, perceived)
+    _with_rate(out, "relation_recall", both, true)
     out.update({
         "optimal_steps": round(float(np.mean([o for _, _, o in targets])), 3) if targets else None,
         "failure_tally": {kind: tally.get(kind, 0) for kind in FAILURES},

@@ -13,7 +13,7 @@ blockers, each only once nothing lies on it, then takes the target.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable
+from collections.abc import Collection, Hashable, Iterable
 
 import cv2
 import numpy as np
@@ -111,6 +111,16 @@ def perceived_relation(masks: list[np.ndarray], heights: np.ndarray, params: Occ
             if overlap >= params.min_overlap:
                 relation.add((upper, lower))
     return relation
+
+
+def pair_agreement(perceived: Iterable[tuple[Hashable, Hashable]], truth: Iterable[tuple[Hashable, Hashable]],
+                   in_view: Collection[Hashable]) -> tuple[int, int, int]:
+    """``(perceived, true, both)`` pair counts of a perceived relation against the true one,
+    both over objects (a perceived pair naming None, a mask over no object, is never true):
+    the true pairs between objects ``in_view``, and those among them perceived. Precision
+    is both / perceived, recall both / true."""
+    perceived, true = set(perceived), {(i, j) for i, j in truth if i in in_view and j in in_view}
+    return len(perceived), len(true), len(perceived & true)
 
 
 def top_heights(masks: list[np.ndarray], heights: np.ndarray) -> dict[int, float]:

@@ -118,6 +118,12 @@ def target_seen(observation: Observation, percepts: list[Percept], target: str, 
     """``(visible, found)`` for the ``target`` class whose scene objects are ``copies``: a
     copy shows at least ``min_pixels`` pixels in the simulator's segmentation of the frame;
     a percept named ``target`` lies over a visible copy. Target recall is found / visible."""
-    seg = observation.segmentation
-    visible = {k for k in copies if int((seg == k).sum()) >= min_pixels}
+    visible = objects_in_view(observation, min_pixels) & set(copies)
     return bool(visible), any(p.name == target and p.truth in visible for p in percepts)
+
+
+def objects_in_view(observation: Observation, min_pixels: int) -> set[int]:
+    """The scene objects showing at least ``min_pixels`` pixels in the simulator's
+    segmentation of the frame."""
+    ids, counts = np.unique(observation.segmentation, return_counts=True)
+    return {int(k) for k, n in zip(ids, counts, strict=True) if k >= 0 and n >= min_pixels}

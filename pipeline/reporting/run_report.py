@@ -294,7 +294,7 @@ def grasp_section(r: ReportInputs) -> str:
             if m:
                 rows.append([setting, kind, m["episodes"], _ci(m, "opr"), _ci(m, "opr_decision"),
                              _ci(m, "grasp_success"), _ci(m, "clearing"), _ci(m, "target_success"),
-                             _ci(m, "target_recall"),
+                             _ci(m, "target_recall"), _ci(m, "relation_precision"), _ci(m, "relation_recall"),
                              _ci(m, "avg_steps", False),
                              _ci(m, "avg_steps_all", False), m.get("optimal_steps")])
         tally = (kinds.get("all") or {}).get("failure_tally")
@@ -308,13 +308,16 @@ def grasp_section(r: ReportInputs) -> str:
              "decision OPR: the same over each spot's first pick (retries left out). Target recall: picks whose frame "
              "showed the target (the simulator's segmentation) and whose percepts named it / picks whose frame "
              "showed it. Clearing: picks of a free neighbour in the way of the chosen object's grasp, made first "
-             "(not on the optimal plan). Steps: grasp operations a "
+             "(not on the optimal plan). Relation precision and recall: the geometric planner's \"lies on\" rule "
+             "on each pick's percepts against the simulator's relation between the objects in view, pairs summed "
+             "over the picks. Steps: grasp operations a "
              f"target, over the targets reached (the paper's), and over all, one not reached counted at {budget}. "
              "`@teleport`: the perfect-grasp executor (the chosen object leaves the tray without a grasp), which "
              "scores planning and perception apart from grasping; the oracle is at 100 % there by construction. "
              "In brackets: 95 % intervals (Wilson for rates, a bootstrap over episodes for means).",
              "", _table(["setting", "case kind", "episodes", "OPR", "decision OPR", "grasp success",
-                         "clearing", "target success", "target recall", "avg steps (reached)", "avg steps (all)",
+                         "clearing", "target success", "target recall", "relation precision", "relation recall",
+                         "avg steps (reached)", "avg steps (all)",
                          "optimal steps"], rows)]
     if tallies:
         names = list(next(k["all"]["failure_tally"] for k in g["settings"].values()

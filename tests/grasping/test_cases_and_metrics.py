@@ -285,3 +285,15 @@ def test_target_recall_is_found_over_visible_frames():
                              "operations": seen}])
     assert m["target_recall"] == 0.5 and m["target_recall_ci95"] == wilson(1, 2)
     assert summarise_episodes([])["target_recall"] is None
+
+
+def test_relation_precision_and_recall_sum_the_pairs_over_operations():
+    ops = [{**operation(True, True), "relation_pairs": [2, 3, 1]},     # 2 perceived, 3 true, 1 of them both
+           {**operation(False, True), "relation_pairs": [1, 0, 0]},    # a pair where nothing lies on anything
+           {**operation(True, True), "relation_pairs": [0, 1, 0]},     # a pair missed
+           operation(True, True)]                                      # a record from before the field
+    m = summarise_episodes([{"kind": "single", "reached": [True], "steps": [4], "optimal_steps": [1], "budget": 8,
+                             "operations": ops}])
+    assert m["relation_precision"] == round(1 / 3, 4) and m["relation_precision_ci95"] == wilson(1, 3)
+    assert m["relation_recall"] == 0.25 and m["relation_recall_ci95"] == wilson(1, 4)
+    assert summarise_episodes([])["relation_precision"] is None

@@ -7,7 +7,7 @@ import random
 import numpy as np
 import pytest
 
-from pipeline.grasping.occlusion import blockers, next_removal, optimal_next, perceived_relation
+from pipeline.grasping.occlusion import blockers, next_removal, optimal_next, pair_agreement, perceived_relation
 from pipeline.grasping.perception import Observation, Percept
 from pipeline.grasping.planners import GeometricPlanner, OraclePlanner, PlanningState
 from pipeline.params.grasp import OcclusionParams
@@ -139,3 +139,10 @@ def test_the_oracles_pick_is_always_optimal_on_random_stacks():
         relation = {(i, j) for i in range(n) for j in range(n) if heights[i] > heights[j] and rng.random() < 0.3}
         copies = rng.sample(range(n), rng.randint(1, min(3, n)))
         assert next_removal(relation, copies, heights) in optimal_next(relation, copies)
+
+
+def test_pair_agreement_counts_true_pairs_in_view_only():
+    truth = {(1, 0), (2, 1), (5, 4)}                  # object 5 lies on 4, which is out of view
+    perceived = {(1, 0), (0, 2), (None, 1)}           # one right, one wrong, one mask over no object
+    assert pair_agreement(perceived, truth, in_view={0, 1, 2}) == (3, 2, 1)
+    assert pair_agreement(set(), truth, in_view={0, 1, 2, 4, 5}) == (0, 3, 0)

@@ -3,7 +3,7 @@ and target recall, on a stand-in detector (no network)."""
 
 import numpy as np
 
-from pipeline.grasping.perception import Observation, detector_percepts, target_seen
+from pipeline.grasping.perception import Observation, detector_percepts, objects_in_view, target_seen
 from pipeline.vision.detector import Detection
 
 H, W = 40, 60
@@ -84,6 +84,14 @@ def test_target_recall_counts_percepts_over_a_visible_copy():
     assert target_seen(observation, aware, "Steel_Ball", [1, 2], min_pixels=5) == (True, True)
     # a copy with too few pixels in view is not visible: nothing to find
     assert target_seen(observation, aware, "Steel_Ball", [2], min_pixels=500) == (False, False)
+
+
+def test_objects_in_view_are_those_with_enough_pixels_in_the_segmentation():
+    observation = _observation()
+    seg = observation.segmentation
+    counts = {int(k): int((seg == k).sum()) for k in set(seg.ravel().tolist()) if k >= 0}
+    assert objects_in_view(observation, min_pixels=1) == set(counts)
+    assert objects_in_view(observation, min_pixels=max(counts.values()) + 1) == set()
 
 
 def test_the_product_prior_reaches_the_detector():
