@@ -17,9 +17,12 @@ optimal plans are scored against) is the truth. Per split and variant it prints:
   with Wilson 95 % intervals. The simplest rule, "nothing lies on anything" (always pick
   the target), is the ``none`` row: right on every free target, wrong on every buried one.
 
-The first decision of each planning episode under the perfect-grasp executor is one of
-these; this scores the rule on every object of every scene instead of the cases' targets.
-About 2 s a scene on 2 cores (mostly the settling); tune on train, report on test.
+``--perception detector`` takes the trained detector's masks instead (at
+``grasp.detector_conf``, no product prior: the relation does not read names); a mask over
+no object is a target for no decision. The first decision of each planning episode under
+the perfect-grasp executor is one of these; this scores the rule on every object of every
+scene instead of the cases' targets. About 1 s a scene on 2 cores (mostly the settling);
+tune on train, report on test.
 
     .venv/bin/python benchmarks/perceived_relation.py [--splits train test] [--variants none default
         height_margin_mm=4,max_step_mm=1000,min_overlap=0.3]
@@ -51,7 +54,7 @@ from pipeline.grasping.occlusion import (  # noqa: E402
     perceived_relation,
     top_heights,
 )
-from pipeline.grasping.perception import ground_truth_percepts  # noqa: E402
+from pipeline.grasping.perception import detector_percepts, ground_truth_percepts, objects_in_view  # noqa: E402
 from pipeline.params import load_params  # noqa: E402
 from pipeline.params.grasp import OcclusionParams  # noqa: E402
 from pipeline.vision.catalogue import read_catalogue  # noqa: E402
@@ -59,24 +62,30 @@ from pipeline.vision.catalogue import read_catalogue  # noqa: E402
 
 @dataclass
 class View:
-    """One scene's first picture: the ground-truth masks, the object under each, the
-    heights of every pixel and the simulator's relation (object indices)."""
+    """One scene's first picture: the perceived masks, the object under each (None: none),
+    the heights of every pixel, the objects in view (the simulator's segmentation) and the
+    simulator's relation (object indices)."""
 
     scene: str
     masks: list[np.ndarray]
-    truth: list[int]
+    truth: list[int | None]
     heights: np.ndarray
+    in_view: set[int]
     relation: set[tuple[int, int]]
 
 
-def views(runner, annotations: list[dict]) -> list[View]:
+def views(runner, annotations: list[dict], detector_conf: float | None = None) -> list[View]:
+    """The first picture of each scene, with the simulator's masks or (``detector_conf``
+    given) the runner's detector's masks at that confidence."""
     out = []
     for annotation in annotations:
         runner.start(annotation)
         observation = capture(runner.env)
-        percepts = ground_truth_percepts(observation, runner.base.names, MIN_PIXELS)
+        percepts = (ground_truth_percepts(observation, runner.base.names, MIN_PIXELS) if detector_conf is None
+                    else detector_percepts(observation, runner.detector, detector_conf, MIN_PIXELS))
         out.append(View(annotation["scene"], [p.mask for p in percepts], [p.truth for p in percepts],
-                        observation.points()[..., 2], set(runner.base.support())))
+                        observation.points()[..., 2], objects_in_view(observation, MIN_PIXELS),
+                        set(runner.base.support())))
     return out
 
 
@@ -92,10 +101,12 @@ def score(scenes: list[View], params: OcclusionParams | None) -> dict:
     for view in scenes:
         truth = view.relation
         local = set() if params is None else perceived_relation(view.masks, view.heights, params)
-        counts = pair_agreement({(view.truth[i], view.truth[j]) for i, j in local}, truth, set(view.truth))
+        counts = pair_agreement({(view.truth[i], view.truth[j]) for i, j in local}, truth, view.in_view)
         perceived_n, true_n, hits = perceived_n + counts[0], true_n + counts[1], hits + counts[2]
         height = top_heights(view.masks, view.heights)
         for k, target in enumerate(view.truth):
+            if target is None:
+                continue                    # a detector's mask over no object
             chosen = next_removal(local, [k], height)
             ok = view.truth[chosen] in optimal_next(truth, [target])
             total += 1
@@ -130,17 +141,21 @@ def main() -> int:
     parser.add_argument("--variants", nargs="+", default=["none", "default", "max_step_mm=1000",
                                                                  "height_margin_mm=4,max_step_mm=1000,min_overlap=0.3"])
     parser.add_argument("--limit", type=int, default=None, help="at most this many scenes a split")
+    parser.add_argument("--perception", choices=("ground_truth", "detector"), default="ground_truth")
+    parser.add_argument("--detector", default=None, help="a trained detector (default: paths.detector)")
     args = parser.parse_args()
     params = load_params()
     paths, grasp = params.paths, params.grasp
     annotations = [json.loads(p.read_text()) for p in sorted((Path(paths.scenes) / "annotations").glob("*.json"))]
-    runner = _runner(read_catalogue(paths.objects), paths.objects, params.scenes, grasp, None)
+    detector = (args.detector or paths.detector) if args.perception == "detector" else None
+    runner = _runner(read_catalogue(paths.objects), paths.objects, params.scenes, grasp, detector)
+    conf = grasp.detector_conf if detector else None
     for split in args.splits:
         start = time.perf_counter()
-        scenes = views(runner, [a for a in annotations if a["split"] == split][:args.limit])
+        scenes = views(runner, [a for a in annotations if a["split"] == split][:args.limit], conf)
         seconds = round(time.perf_counter() - start, 1)
         for spec in args.variants:
-            print(json.dumps({"split": split, "scenes": len(scenes), "variant": spec,
+            print(json.dumps({"split": split, "scenes": len(scenes), "perception": args.perception, "variant": spec,
                               **score(scenes, variant(grasp.occlusion, spec)), "seconds": seconds}), flush=True)
     return 0
 
